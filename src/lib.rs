@@ -1,0 +1,1 @@
+//! cablespace facade

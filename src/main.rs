@@ -1,0 +1,3 @@
+fn main() {
+    std::process::exit(cablespace_cli::main());
+}
