@@ -1,1 +1,14 @@
-//! placeholder
+//! The robot model of cablespace (MODEL.md): the TOML config and its validation, the
+//! kinetostatics of the top plate and the parallel spherical wrist, the arrangement
+//! numbering and the workspace grid.
+#![deny(missing_docs)]
+
+pub mod arrangement;
+pub mod config;
+pub mod grid;
+pub mod robot;
+
+pub use arrangement::{Arrangement, Arrangements};
+pub use config::{ConfigError, Mode, Override, Role};
+pub use grid::{Grid, parse_divisions};
+pub use robot::{Anchor, DEFAULT_PRESET, Exit, PRESETS, Robot, Wrist, preset_text, rotation_zyx_deg};
