@@ -263,7 +263,13 @@ mod tests {
         assert_eq!(err.path(), path);
         let msg = err.to_string();
         assert!(msg.contains(&path.display().to_string()), "{msg}");
-        assert!(matches!(err, OutputError::Io { action: "create", .. }));
+        assert!(matches!(
+            err,
+            OutputError::Io {
+                action: "create",
+                ..
+            }
+        ));
     }
 
     #[cfg(unix)]

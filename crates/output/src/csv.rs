@@ -297,9 +297,11 @@ mod tests {
         assert_eq!(n, 1);
         let good = std::fs::read_to_string(&path).unwrap();
         assert_eq!(good, "x,y,z,feasible,margin\n1,2,3,1,0\n");
-        let err =
-            save_workspace_csv(&path, [([1.0, 2.0, 3.0], true, 0.0), ([0.0; 3], false, f64::NAN)])
-                .unwrap_err();
+        let err = save_workspace_csv(
+            &path,
+            [([1.0, 2.0, 3.0], true, 0.0), ([0.0; 3], false, f64::NAN)],
+        )
+        .unwrap_err();
         match &err {
             OutputError::InvalidValue { path: p, what, .. } => {
                 assert_eq!(p, &path);
@@ -317,9 +319,6 @@ mod tests {
         let mut out = Vec::new();
         write_record(&mut out, ["rank", "exits"]).unwrap();
         write_record(&mut out, vec!["1".to_string(), "A1,A2".to_string()]).unwrap();
-        assert_eq!(
-            String::from_utf8(out).unwrap(),
-            "rank,exits\n1,\"A1,A2\"\n"
-        );
+        assert_eq!(String::from_utf8(out).unwrap(), "rank,exits\n1,\"A1,A2\"\n");
     }
 }

@@ -89,7 +89,9 @@ fn validate(scene: &Scene) -> Result<Quaternion, Invalid> {
     }
     for c in &scene.cables {
         check3(&c.exit_world, || format!("exit end of cable {}", c.name))?;
-        check3(&c.anchor_world, || format!("anchor end of cable {}", c.name))?;
+        check3(&c.anchor_world, || {
+            format!("anchor end of cable {}", c.name)
+        })?;
     }
     for (i, g) in scene.grid.iter().enumerate() {
         check3(&g.position, || format!("grid point {i}"))?;
@@ -193,7 +195,11 @@ fn box_edges(lo: [f64; 3], hi: [f64; 3]) -> Vec<[f64; 3]> {
 }
 
 fn role_color(role: &str) -> Color {
-    if role == "loop" { LOOP_COLOR } else { SINGLE_COLOR }
+    if role == "loop" {
+        LOOP_COLOR
+    } else {
+        SINGLE_COLOR
+    }
 }
 
 /// Deletes every entity of the topic published before `t`; the entities of the new
@@ -238,8 +244,12 @@ pub(crate) fn draw(scene: &Scene, t: Time) -> Result<SceneMessages, Invalid> {
     // /scene/frame: box, world axes, exits, caption.
     let mut frame = Vec::new();
     let mut e = SceneEntity::new(t, FRAME_WORLD, "frame".into());
-    e.lines
-        .push(segments(box_edges(scene.frame_min, scene.frame_max), 1.5, FRAME_COLOR, vec![]));
+    e.lines.push(segments(
+        box_edges(scene.frame_min, scene.frame_max),
+        1.5,
+        FRAME_COLOR,
+        vec![],
+    ));
     e.lines.push(axes(0.08 * d));
     e.meta("min", fmt3(&scene.frame_min));
     e.meta("max", fmt3(&scene.frame_max));

@@ -115,8 +115,13 @@ pub const GENERIC_JSON: JsonSchema = JsonSchema {
     text: include_str!("../../schemas/Json.json"),
 };
 /// Every schema this crate may write.
-pub const ALL_SCHEMAS: [JsonSchema; 5] =
-    [SCENE_UPDATE, POINT_CLOUD, FRAME_TRANSFORM, RANKING, GENERIC_JSON];
+pub const ALL_SCHEMAS: [JsonSchema; 5] = [
+    SCENE_UPDATE,
+    POINT_CLOUD,
+    FRAME_TRANSFORM,
+    RANKING,
+    GENERIC_JSON,
+];
 
 /// Channel ids of the scene topics.
 #[derive(Debug, Clone, Copy)]

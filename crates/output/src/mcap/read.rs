@@ -125,7 +125,10 @@ pub fn read_summary(path: impl AsRef<Path>) -> Result<McapSummary, OutputError> 
     for m in ::mcap::MessageStream::new(&bytes).map_err(mcap_err(path))? {
         let m = m.map_err(mcap_err(path))?;
         note(&m.channel, &mut channels, &mut schemas);
-        channels.get_mut(&m.channel.id).expect("noted").message_count += 1;
+        channels
+            .get_mut(&m.channel.id)
+            .expect("noted")
+            .message_count += 1;
         message_count += 1;
         time_range = Some(match time_range {
             None => (m.log_time, m.log_time),
