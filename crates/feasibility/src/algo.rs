@@ -1,0 +1,297 @@
+//! The [`Feasibility`] trait, its outcome types and the algorithm registry.
+
+use crate::fast::{FastSeidel, Variant};
+use crate::problem::{FeasibilityError, MAX_CABLES, Problem, Tensions, Verdict};
+use crate::reference::Reference;
+use nalgebra::{Vector3, Vector6};
+
+/// A Farkas certificate of infeasibility (MODEL.md §5, REFERENCES.md "Certificates").
+///
+/// With `g = W_TPᵀ y + W_SWᵀ λ`, the pose is infeasible (at tolerance `tol`) when
+/// `yᵀw − λᵀm_e − (μ + tol·r_d)·|λ|₁ > Σ_j max(g_j (t_min − tol), g_j (t_max + tol))`.
+/// In platform mode `λ = 0`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Certificate {
+    /// Multipliers of the six plate equations.
+    pub y: Vector6<f64>,
+    /// Multipliers of the three wrist moments (zero in platform mode).
+    pub lambda: Vector3<f64>,
+}
+
+impl Certificate {
+    /// The certificate's gap `lhs − rhs` at tolerance `tol` (positive: proves infeasibility
+    /// of the problem relaxed by `tol`) and a rounding guard for that gap. Cheap: no
+    /// factorisation, ~100 flops.
+    pub fn gap(&self, p: &Problem, tol: f64) -> (f64, f64) {
+        let n = p.n.min(MAX_CABLES);
+        let lo = p.t_min - tol;
+        let hi = p.t_max + tol;
+        let mut lhs = self.y.dot(&p.wrench);
+        let mut guard = (self.y.abs().dot(&p.wrench.abs())).abs();
+        let band = p.band.as_ref();
+        if let Some(b) = band {
+            let mu = b.mu + tol * b.r_d;
+            let l1 = self.lambda.abs().sum();
+            lhs -= self.lambda.dot(&b.offset) + mu * l1;
+            guard += self.lambda.abs().dot(&b.offset.abs()) + mu * l1;
+        }
+        let mut rhs = 0.0;
+        for j in 0..n {
+            let mut g = 0.0;
+            let mut ga = 0.0;
+            for i in 0..6 {
+                let v = p.w_tp[(i, j)] * self.y[i];
+                g += v;
+                ga += v.abs();
+            }
+            if let Some(b) = band {
+                for k in 0..3 {
+                    let v = b.w_sw[(k, j)] * self.lambda[k];
+                    g += v;
+                    ga += v.abs();
+                }
+            }
+            rhs += if g > 0.0 { g * hi } else { g * lo };
+            guard += ga * hi.abs().max(lo.abs());
+        }
+        (lhs - rhs, guard * 1e-12)
+    }
+
+    /// Whether the certificate proves that the problem relaxed by `tol` is infeasible
+    /// (so that s* < −tol), with a margin above floating-point rounding.
+    pub fn is_valid(&self, p: &Problem, tol: f64) -> bool {
+        let (gap, guard) = self.gap(p, tol);
+        gap.is_finite() && gap > guard && (self.y.iter().chain(self.lambda.iter())).all(|v| v.is_finite())
+    }
+}
+
+/// The full answer of [`Feasibility::solve`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Outcome {
+    /// The three-valued verdict from the margin.
+    pub verdict: Verdict,
+    /// The margin s* when the algorithm computed it (−∞ when the equalities are inconsistent).
+    pub margin: Option<f64>,
+    /// Tensions of a feasible point (within the bounds relaxed by the tolerance, band too)
+    /// when the point counts.
+    pub tensions: Option<Tensions>,
+    /// A Farkas certificate for an infeasible point, when available (always verified).
+    pub certificate: Option<Certificate>,
+}
+
+/// Counters of an algorithm instance (see [`Feasibility::stats`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Stats {
+    /// Number of tests (calls of `counts`, `verdict`, `margin`, `solve`).
+    pub tests: u64,
+    /// Tests answered by re-using the previous point's feasible basis and tensions.
+    pub feasible_hits: u64,
+    /// Tests answered by the previous point's Farkas certificate.
+    pub infeasible_hits: u64,
+    /// Tests that needed a full solve (elimination and LP).
+    pub full_solves: u64,
+    /// Full solves whose answer failed the check and went to the `reference` solver.
+    pub fallbacks: u64,
+}
+
+impl std::ops::AddAssign for Stats {
+    fn add_assign(&mut self, o: Stats) {
+        self.tests += o.tests;
+        self.feasible_hits += o.feasible_hits;
+        self.infeasible_hits += o.infeasible_hits;
+        self.full_solves += o.full_solves;
+        self.fallbacks += o.fallbacks;
+    }
+}
+
+/// A wrench-feasibility algorithm. Instances keep scratch space and reuse state, so each
+/// thread owns its own (`Send`, not `Sync`).
+pub trait Feasibility: Send {
+    /// The registry name.
+    fn name(&self) -> &'static str;
+
+    /// The verdict of `p` at boundary tolerance `tol` (≥ 0): feasible when s* ≥ tol,
+    /// infeasible when s* ≤ −tol, boundary in between.
+    fn verdict(&mut self, p: &Problem, tol: f64) -> Result<Verdict, FeasibilityError>;
+
+    /// Whether the point counts (s* > −tol): the search's hot path. Fast algorithms run a
+    /// single test of the problem relaxed by `tol` (box `[t_min − tol, t_max + tol]`, band
+    /// `μ + tol·r_d`).
+    fn counts(&mut self, p: &Problem, tol: f64) -> Result<bool, FeasibilityError> {
+        Ok(self.verdict(p, tol)?.counts())
+    }
+
+    /// The margin s*: the exact LP value, −∞ when the equalities are inconsistent, never NaN.
+    fn margin(&mut self, p: &Problem) -> Result<f64, FeasibilityError>;
+
+    /// Verdict, margin, tensions (for points that count) and a certificate (for infeasible
+    /// points, when available).
+    fn solve(&mut self, p: &Problem, tol: f64) -> Result<Outcome, FeasibilityError>;
+
+    /// Forget the reuse state (called at the start of each arrangement).
+    fn reset(&mut self) {}
+
+    /// The counters so far.
+    fn stats(&self) -> Stats;
+}
+
+/// One entry of the [`registry`].
+#[derive(Clone, Copy, Debug)]
+pub struct AlgorithmInfo {
+    /// The name `by_name` accepts.
+    pub name: &'static str,
+    /// One-line description.
+    pub description: &'static str,
+    /// Constructor of a fresh instance.
+    pub make: fn() -> Box<dyn Feasibility>,
+}
+
+/// The fastest exact algorithm: elimination, 2-D Seidel LP and certificate reuse.
+pub const DEFAULT_ALGORITHM: &str = "seidel2-reuse";
+
+static REGISTRY: &[AlgorithmInfo] = &[
+    AlgorithmInfo {
+        name: "reference",
+        description: "clarabel interior-point LP of the margin (slow referee)",
+        make: || Box::new(Reference::new()),
+    },
+    AlgorithmInfo {
+        name: "seidel",
+        description: "full-pivoting elimination + generic Seidel LP in the n-rank free tensions",
+        make: || Box::new(FastSeidel::new(Variant::General)),
+    },
+    AlgorithmInfo {
+        name: "seidel2",
+        description: "elimination + dedicated 2-D Seidel LP for redundancy 2 (general otherwise)",
+        make: || Box::new(FastSeidel::new(Variant::R2)),
+    },
+    AlgorithmInfo {
+        name: "seidel2-reuse",
+        description: "seidel2 reusing the previous point's feasible basis and Farkas certificate",
+        make: || Box::new(FastSeidel::new(Variant::R2Reuse)),
+    },
+];
+
+/// All algorithms, in registry order.
+pub fn registry() -> &'static [AlgorithmInfo] {
+    REGISTRY
+}
+
+/// A fresh instance of the algorithm called `name`.
+pub fn by_name(name: &str) -> Result<Box<dyn Feasibility>, FeasibilityError> {
+    REGISTRY
+        .iter()
+        .find(|a| a.name == name)
+        .map(|a| (a.make)())
+        .ok_or_else(|| FeasibilityError::UnknownAlgorithm {
+            name: name.to_string(),
+            known: REGISTRY.iter().map(|a| a.name).collect::<Vec<_>>().join(", "),
+        })
+}
+
+/// Check that `p` is well formed: `1 ≤ n ≤ MAX_CABLES`, finite entries, `0 ≤ t_min < t_max`,
+/// band `μ ≥ 0`, `r_d ≥ 0`.
+pub fn check_problem(p: &Problem) -> Result<(), FeasibilityError> {
+    let bad = |s: String| Err(FeasibilityError::InvalidProblem(s));
+    if p.n == 0 || p.n > MAX_CABLES {
+        return bad(format!("n = {} is outside 1..={MAX_CABLES}", p.n));
+    }
+    if !(p.t_min.is_finite() && p.t_max.is_finite()) || p.t_min < 0.0 || p.t_min >= p.t_max {
+        return bad(format!(
+            "tension bounds [{}, {}] must satisfy 0 ≤ t_min < t_max",
+            p.t_min, p.t_max
+        ));
+    }
+    if !p.wrench.iter().all(|v| v.is_finite()) {
+        return bad("non-finite wrench".into());
+    }
+    for j in 0..p.n {
+        if !p.w_tp.column(j).iter().all(|v| v.is_finite()) {
+            return bad(format!("non-finite entry in column {j} of W_TP"));
+        }
+    }
+    if let Some(b) = &p.band {
+        if !(b.mu.is_finite() && b.mu >= 0.0) {
+            return bad(format!("moment tolerance μ = {} must be finite and ≥ 0", b.mu));
+        }
+        if !(b.r_d.is_finite() && b.r_d >= 0.0) {
+            return bad(format!("drum radius r_d = {} must be finite and ≥ 0", b.r_d));
+        }
+        if !b.offset.iter().all(|v| v.is_finite()) {
+            return bad("non-finite external moment".into());
+        }
+        for j in 0..p.n {
+            if !b.w_sw.column(j).iter().all(|v| v.is_finite()) {
+                return bad(format!("non-finite entry in column {j} of W_SW"));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Check a tolerance argument: finite and ≥ 0.
+pub(crate) fn check_tol(tol: f64) -> Result<(), FeasibilityError> {
+    if tol.is_finite() && tol >= 0.0 {
+        Ok(())
+    } else {
+        Err(FeasibilityError::InvalidProblem(format!(
+            "tolerance {tol} must be finite and ≥ 0"
+        )))
+    }
+}
+
+/// Run `counts` on a sequence of problems (e.g. a grid, in order) and return how many count.
+/// This is the access path benches use; call [`Feasibility::reset`] first for a fresh run.
+pub fn count_all(
+    alg: &mut dyn Feasibility,
+    problems: &[Problem],
+    tol: f64,
+) -> Result<usize, FeasibilityError> {
+    let mut k = 0;
+    for p in problems {
+        if alg.counts(p, tol)? {
+            k += 1;
+        }
+    }
+    Ok(k)
+}
+
+/// Check tensions `t` against `p` relaxed by `tol`: bounds and band within `tol` (+ a tiny
+/// rounding slack) and the equality residual relative to the problem's scale.
+/// Returns `Err(reason)` on failure.
+pub fn check_tensions(p: &Problem, t: &Tensions, tol: f64, slack: f64) -> Result<(), String> {
+    let n = p.n;
+    let lo = p.t_min - tol - slack;
+    let hi = p.t_max + tol + slack;
+    for i in 0..n {
+        if !(t[i] >= lo && t[i] <= hi) {
+            return Err(format!("tension t[{i}] = {} outside [{lo}, {hi}]", t[i]));
+        }
+    }
+    let mut scale = p.wrench.amax();
+    let mut res = [0.0f64; 6];
+    for j in 0..n {
+        for i in 0..6 {
+            let v = p.w_tp[(i, j)] * t[j];
+            res[i] += v;
+            scale += v.abs();
+        }
+    }
+    let rmax = (0..6).map(|i| (res[i] - p.wrench[i]).abs()).fold(0.0, f64::max);
+    if !(rmax <= 1e-9 * scale.max(1.0) + slack) {
+        return Err(format!("equality residual {rmax:e} (scale {scale:e})"));
+    }
+    if let Some(b) = &p.band {
+        let lim = b.mu + tol * b.r_d + slack;
+        for k in 0..3 {
+            let mut m = b.offset[k];
+            for j in 0..n {
+                m += b.w_sw[(k, j)] * t[j];
+            }
+            if !(m.abs() <= lim) {
+                return Err(format!("wrist moment {k} = {m} outside ±{lim}"));
+            }
+        }
+    }
+    Ok(())
+}

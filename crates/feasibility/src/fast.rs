@@ -1,0 +1,669 @@
+//! The elimination + Seidel family: `seidel`, `seidel2`, `seidel2-reuse`.
+//!
+//! Elimination (full pivoting) writes the equalities as `t_B = x − Y z` with `z = t_F` the
+//! `r = n − rank` free tensions. The feasibility test is then an exact LP in `z`: the free
+//! tensions' box is the initial region, the basic cables' box rows and the wrist band rows
+//! are half-spaces. The margin is an LP in `(z, s)`. Every feasible answer is verified
+//! (recomputed tensions, bounds, band, equality residual); an infeasible answer from an
+//! ill-conditioned elimination must be backed by a verified Farkas certificate. Failures go
+//! to the `reference` solver and are counted as fallbacks.
+
+use crate::algo::{
+    Certificate, Feasibility, Outcome, Stats, check_problem, check_tensions, check_tol,
+};
+use crate::elim::{Elim, eliminate, solve_dense};
+use crate::problem::{FeasibilityError, MAX_CABLES, Problem, Tensions, Verdict};
+use crate::reference::Reference;
+use crate::seidel::{Lp, MAXD, NONE};
+use nalgebra::{Vector3, Vector6};
+
+/// Which member of the family.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Variant {
+    /// Generic Seidel LP in `r` dimensions.
+    General,
+    /// Dedicated 2-D LP when `r = 2`, generic otherwise.
+    R2,
+    /// `R2` plus reuse of the previous point's feasible basis/centre and certificate.
+    R2Reuse,
+}
+
+// Row ids: Upper(i) = i, Lower(i) = 16 + i, band plus k = 32 + k, band minus k = 35 + k.
+const ID_LOWER: u16 = 16;
+const ID_BAND_PLUS: u16 = 32;
+const ID_BAND_MINUS: u16 = 35;
+const ID_ART: u16 = 100;
+
+/// Inconsistency (relative) above which the equalities are declared inconsistent; between
+/// this and `INCONS_SURE`, the reference decides.
+const INCONS_TOL: f64 = 1e-11;
+const INCONS_SURE: f64 = 1e-7;
+
+#[derive(Clone, Copy, Debug)]
+struct FeasibleState {
+    basic: [usize; 6],
+    free: [usize; MAX_CABLES],
+    nfree: usize,
+    z: [f64; MAX_CABLES],
+}
+
+/// Result of a margin solve.
+struct MarginSol {
+    s: f64,
+    t: Option<Tensions>,
+    cert: Option<Certificate>,
+    /// Centre `z` (free tensions) of a fast solve, for reuse.
+    state: Option<FeasibleState>,
+}
+
+/// The elimination + Seidel algorithms (see the module docs).
+pub struct FastSeidel {
+    variant: Variant,
+    lp: Lp,
+    el: Elim,
+    reference: Option<Reference>,
+    stats: Stats,
+    feasible: Option<FeasibleState>,
+    cert: Option<Certificate>,
+    last_infeasible: bool,
+}
+
+impl FastSeidel {
+    /// A new instance of `variant`.
+    pub fn new(variant: Variant) -> Self {
+        FastSeidel {
+            variant,
+            lp: Lp::new(),
+            el: Elim::default(),
+            reference: None,
+            stats: Stats::default(),
+            feasible: None,
+            cert: None,
+            last_infeasible: false,
+        }
+    }
+
+    fn reference(&mut self) -> &mut Reference {
+        self.reference.get_or_insert_with(Reference::new)
+    }
+
+    fn fallback_margin(&mut self, p: &Problem) -> Result<MarginSol, FeasibilityError> {
+        self.stats.fallbacks += 1;
+        let r = self.reference().solve_lp(p)?;
+        Ok(MarginSol {
+            s: r.margin,
+            t: r.t,
+            cert: r.cert,
+            state: None,
+        })
+    }
+
+    fn fallback_counts(&mut self, p: &Problem, tol: f64) -> Result<bool, FeasibilityError> {
+        Ok(self.fallback_margin(p)?.s > -tol)
+    }
+
+    /// Tensions from the elimination and the free values `z`.
+    fn tensions(&self, n: usize, z: &[f64]) -> Tensions {
+        let e = &self.el;
+        let mut t = Tensions::zeros();
+        for j in 0..e.nfree {
+            t[e.free[j]] = z[j];
+        }
+        for k in 0..e.rank {
+            let mut v = e.x[k];
+            for j in 0..e.nfree {
+                v -= e.y[k][j] * z[j];
+            }
+            t[e.basic[k]] = v;
+        }
+        debug_assert!(e.rank + e.nfree == n);
+        t
+    }
+
+    /// Band rows in z: `(W_SW t)_k = c[k] + g[k]·z`.
+    fn band_affine(&self, p: &Problem) -> ([f64; 3], [[f64; MAX_CABLES]; 3]) {
+        let e = &self.el;
+        let mut c = [0.0; 3];
+        let mut g = [[0.0; MAX_CABLES]; 3];
+        if let Some(b) = &p.band {
+            for k in 0..3 {
+                for j in 0..e.nfree {
+                    g[k][j] = b.w_sw[(k, e.free[j])];
+                }
+                for i in 0..e.rank {
+                    let w = b.w_sw[(k, e.basic[i])];
+                    if w != 0.0 {
+                        c[k] += w * e.x[i];
+                        for j in 0..e.nfree {
+                            g[k][j] -= w * e.y[i][j];
+                        }
+                    }
+                }
+            }
+        }
+        (c, g)
+    }
+
+    /// Feasibility of `p` relaxed by `delta` (elimination already done, `r ≤ MAXD`).
+    /// Returns the free values of a feasible point.
+    fn feasible_lp(&mut self, p: &Problem, delta: f64) -> Option<[f64; MAX_CABLES]> {
+        let r = self.el.nfree;
+        let lo = p.t_min - delta;
+        let hi = p.t_max + delta;
+        if r == 2 && self.variant != Variant::General {
+            return self.feasible_lp2(p, lo, hi, delta);
+        }
+        let (c, g) = self.band_affine(p);
+        let e = &self.el;
+        let lp = &mut self.lp;
+        lp.d = r;
+        lp.m = 0;
+        lp.nobj = 0;
+        lp.eps = 1e-10 * p.t_max.max(1.0);
+        for j in 0..r {
+            lp.lo[j] = lo;
+            lp.hi[j] = hi;
+            lp.lo_id[j] = ID_LOWER + e.free[j] as u16;
+            lp.hi_id[j] = e.free[j] as u16;
+        }
+        let mut a = [0.0; MAXD];
+        for k in 0..e.rank {
+            // t = x − y·z ≤ hi  →  −y·z ≤ hi − x ;  t ≥ lo → y·z ≤ x − lo
+            for j in 0..r {
+                a[j] = -e.y[k][j];
+            }
+            lp.push(&a, hi - e.x[k], e.basic[k] as u16);
+            for j in 0..r {
+                a[j] = e.y[k][j];
+            }
+            lp.push(&a, e.x[k] - lo, ID_LOWER + e.basic[k] as u16);
+        }
+        if let Some(b) = &p.band {
+            let mu = b.mu + delta * b.r_d;
+            for k in 0..3 {
+                a[..r].copy_from_slice(&g[k][..r]);
+                lp.push(&a, mu - b.offset[k] - c[k], ID_BAND_PLUS + k as u16);
+                for j in 0..r {
+                    a[j] = -g[k][j];
+                }
+                lp.push(&a, mu + b.offset[k] + c[k], ID_BAND_MINUS + k as u16);
+            }
+        }
+        let mut x = [0.0; MAXD];
+        let mut basis = [NONE; MAXD];
+        if lp.solve(&mut x, &mut basis) {
+            let mut z = [0.0; MAX_CABLES];
+            z[..r].copy_from_slice(&x[..r]);
+            Some(z)
+        } else {
+            None
+        }
+    }
+
+    /// The dedicated 2-D Seidel LP (any feasible point) for `r = 2`.
+    fn feasible_lp2(
+        &mut self,
+        p: &Problem,
+        lo: f64,
+        hi: f64,
+        delta: f64,
+    ) -> Option<[f64; MAX_CABLES]> {
+        let e = &self.el;
+        let mut rows = [[0.0f64; 3]; 18];
+        let mut m = 0;
+        let mut add = |a0: f64, a1: f64, b: f64| {
+            let nrm = a0.abs().max(a1.abs());
+            if nrm > 1e-12 {
+                let f = 1.0 / nrm;
+                rows[m] = [a0 * f, a1 * f, b * f];
+            } else {
+                rows[m] = [0.0, 0.0, b];
+            }
+            m += 1;
+        };
+        for k in 0..e.rank {
+            let (y0, y1, x) = (e.y[k][0], e.y[k][1], e.x[k]);
+            add(-y0, -y1, hi - x);
+            add(y0, y1, x - lo);
+        }
+        if let Some(b) = &p.band {
+            let (c, g) = self.band_affine(p);
+            let mu = b.mu + delta * b.r_d;
+            for k in 0..3 {
+                add(g[k][0], g[k][1], mu - b.offset[k] - c[k]);
+                add(-g[k][0], -g[k][1], mu + b.offset[k] + c[k]);
+            }
+        }
+        let eps = 1e-10 * p.t_max.max(1.0);
+        let z = seidel2(&rows[..m], lo, hi, eps)?;
+        let mut out = [0.0; MAX_CABLES];
+        out[0] = z[0];
+        out[1] = z[1];
+        Some(out)
+    }
+
+    /// The relaxed feasibility test of the full solve: true/false, verified.
+    fn counts_full(&mut self, p: &Problem, tol: f64) -> Result<bool, FeasibilityError> {
+        self.stats.full_solves += 1;
+        eliminate(p, &mut self.el);
+        if self.el.inconsistency > INCONS_TOL {
+            if self.el.inconsistency > INCONS_SURE && self.el.well_conditioned {
+                return Ok(false);
+            }
+            return self.fallback_counts(p, tol);
+        }
+        if self.el.nfree > MAXD {
+            return self.fallback_counts(p, tol);
+        }
+        match self.feasible_lp(p, tol) {
+            Some(z) => {
+                let t = self.tensions(p.n, &z);
+                if check_tensions(p, &t, tol, 1e-9 * p.t_max.max(1.0)).is_ok() {
+                    Ok(true)
+                } else {
+                    self.fallback_counts(p, tol)
+                }
+            }
+            None => {
+                if self.el.well_conditioned {
+                    Ok(false)
+                } else {
+                    self.fallback_counts(p, tol)
+                }
+            }
+        }
+    }
+
+    /// The margin LP in `(z, s)`, verified; certificate when s* < 0.
+    fn margin_full(&mut self, p: &Problem, tol: f64) -> Result<MarginSol, FeasibilityError> {
+        self.stats.full_solves += 1;
+        eliminate(p, &mut self.el);
+        if self.el.inconsistency > INCONS_TOL {
+            if self.el.inconsistency > INCONS_SURE && self.el.well_conditioned {
+                return Ok(MarginSol {
+                    s: f64::NEG_INFINITY,
+                    t: None,
+                    cert: None,
+                    state: None,
+                });
+            }
+            return self.fallback_margin(p);
+        }
+        let r = self.el.nfree;
+        let d = r + 1;
+        if d > MAXD {
+            return self.fallback_margin(p);
+        }
+        let scale = p.t_max.max(1.0);
+        let (c, g) = self.band_affine(p);
+        let smax = 0.5 * (p.t_max - p.t_min);
+        let mut big_m = 1e3 * scale;
+        let mut scales = [0.0f64; 64];
+        loop {
+            let e = &self.el;
+            let lp = &mut self.lp;
+            lp.d = d;
+            lp.m = 0;
+            lp.nobj = d;
+            lp.eps = 1e-10 * scale;
+            for o in 0..d {
+                lp.obj[o] = [0.0; MAXD];
+            }
+            lp.obj[0][r] = 1.0;
+            for j in 0..r {
+                lp.obj[j + 1][j] = 1.0;
+                lp.lo[j] = p.t_min - big_m;
+                lp.hi[j] = p.t_max + big_m;
+                lp.lo_id[j] = ID_ART;
+                lp.hi_id[j] = ID_ART;
+            }
+            lp.lo[r] = -big_m;
+            lp.hi[r] = smax;
+            lp.lo_id[r] = ID_ART;
+            lp.hi_id[r] = ID_ART;
+            let mut a = [0.0; MAXD];
+            a[r] = 1.0;
+            for k in 0..e.rank {
+                for j in 0..r {
+                    a[j] = -e.y[k][j];
+                }
+                scales[lp.m] = lp.push(&a, p.t_max - e.x[k], e.basic[k] as u16);
+                for j in 0..r {
+                    a[j] = e.y[k][j];
+                }
+                scales[lp.m] = lp.push(&a, e.x[k] - p.t_min, ID_LOWER + e.basic[k] as u16);
+            }
+            for j in 0..r {
+                a[..r].fill(0.0);
+                a[j] = 1.0;
+                scales[lp.m] = lp.push(&a, p.t_max, e.free[j] as u16);
+                a[j] = -1.0;
+                scales[lp.m] = lp.push(&a, -p.t_min, ID_LOWER + e.free[j] as u16);
+            }
+            if let Some(b) = &p.band {
+                a[r] = b.r_d;
+                for k in 0..3 {
+                    a[..r].copy_from_slice(&g[k][..r]);
+                    scales[lp.m] = lp.push(&a, b.mu - b.offset[k] - c[k], ID_BAND_PLUS + k as u16);
+                    for j in 0..r {
+                        a[j] = -g[k][j];
+                    }
+                    scales[lp.m] =
+                        lp.push(&a, b.mu + b.offset[k] + c[k], ID_BAND_MINUS + k as u16);
+                }
+            }
+            let mut x = [0.0; MAXD];
+            let mut basis = [NONE; MAXD];
+            if !lp.solve(&mut x, &mut basis) {
+                // Cannot happen in exact arithmetic (s can always decrease): numerical trouble.
+                return self.fallback_margin(p);
+            }
+            let s = x[r];
+            if s <= -big_m + lp.eps {
+                if big_m < 1e12 * scale {
+                    big_m *= 1e3;
+                    continue;
+                }
+                return self.fallback_margin(p);
+            }
+            let t = self.tensions(p.n, &x[..r]);
+            // Verify: t within [t_min + s, t_max − s], band within μ − s r_d, residual.
+            let mut shifted = *p;
+            shifted.t_min += s;
+            shifted.t_max -= s;
+            if let Some(b) = shifted.band.as_mut() {
+                b.mu -= s * b.r_d;
+            }
+            let slack = 1e-9 * scale.max(s.abs());
+            if check_tensions(&shifted, &t, 0.0, slack).is_err() {
+                return self.fallback_margin(p);
+            }
+            let mut state = None;
+            if self.el.rank == 6 {
+                let mut z = [0.0; MAX_CABLES];
+                z[..r].copy_from_slice(&x[..r]);
+                state = Some(FeasibleState {
+                    basic: self.el.basic,
+                    free: self.el.free,
+                    nfree: r,
+                    z,
+                });
+            }
+            let cert = if s < 0.0 {
+                self.certificate_from_basis(p, &basis[..d], &scales, tol)
+            } else {
+                None
+            };
+            return Ok(MarginSol {
+                s,
+                t: Some(t),
+                cert,
+                state,
+            });
+        }
+    }
+
+    /// Dual multipliers of the margin LP's optimal basis → a Farkas certificate (verified).
+    fn certificate_from_basis(
+        &self,
+        p: &Problem,
+        basis: &[u16],
+        scales: &[f64; 64],
+        tol: f64,
+    ) -> Option<Certificate> {
+        let e = &self.el;
+        if e.rank != 6 {
+            return None;
+        }
+        let d = basis.len();
+        let rows = self.lp.rows();
+        let m = self.lp.m;
+        // Columns: the normalised rows of the basis; solve Σ λ_j a_j = e_s.
+        let mut mat = [[0.0f64; MAXD]; MAXD];
+        let mut idx = [0usize; MAXD];
+        for (j, &id) in basis.iter().enumerate() {
+            if id >= ID_ART {
+                return None;
+            }
+            let pos = rows[..m].iter().position(|r| r.id == id)?;
+            idx[j] = pos;
+            for l in 0..d {
+                mat[l][j] = rows[pos].a[l];
+            }
+        }
+        let mut rhs = [0.0; MAXD];
+        rhs[d - 1] = 1.0;
+        let lam = solve_dense(mat, rhs, d)?;
+        let mut alpha_beta = [0.0f64; MAX_CABLES]; // α − β per cable
+        let mut lpm = [0.0f64; 3]; // λ⁺ − λ⁻
+        for j in 0..d {
+            let l = lam[j];
+            if l < -1e-9 {
+                return None;
+            }
+            let mu = l.max(0.0) * scales[idx[j]];
+            let id = basis[j];
+            if id < ID_LOWER {
+                alpha_beta[id as usize] += mu;
+            } else if id < ID_BAND_PLUS {
+                alpha_beta[(id - ID_LOWER) as usize] -= mu;
+            } else if id < ID_BAND_MINUS {
+                lpm[(id - ID_BAND_PLUS) as usize] += mu;
+            } else {
+                lpm[(id - ID_BAND_MINUS) as usize] -= mu;
+            }
+        }
+        // h = (α − β) + W_SWᵀ(λ⁺ − λ⁻);  W_Bᵀ y = h_B.
+        let mut h = alpha_beta;
+        if let Some(b) = &p.band {
+            for j in 0..p.n {
+                for k in 0..3 {
+                    h[j] += b.w_sw[(k, j)] * lpm[k];
+                }
+            }
+        }
+        let mut wt = [[0.0f64; 6]; 6];
+        let mut hb = [0.0f64; 6];
+        for (kk, &col) in e.basic.iter().enumerate() {
+            for i in 0..6 {
+                wt[kk][i] = p.w_tp[(i, col)];
+            }
+            hb[kk] = h[col];
+        }
+        let y = solve_dense(wt, hb, 6)?;
+        let cert = Certificate {
+            y: Vector6::from_column_slice(&y),
+            lambda: Vector3::new(-lpm[0], -lpm[1], -lpm[2]),
+        };
+        if cert.is_valid(p, tol) { Some(cert) } else { None }
+    }
+
+    /// Try the stored feasible basis and centre at `p`.
+    fn try_feasible_reuse(&self, p: &Problem, tol: f64) -> bool {
+        let Some(st) = &self.feasible else {
+            return false;
+        };
+        if st.nfree + 6 != p.n {
+            return false;
+        }
+        let mut m = [[0.0f64; 6]; 6];
+        let mut rhs = [0.0f64; 6];
+        for i in 0..6 {
+            let mut v = p.wrench[i];
+            for j in 0..st.nfree {
+                v -= p.w_tp[(i, st.free[j])] * st.z[j];
+            }
+            rhs[i] = v;
+            for (k, &col) in st.basic.iter().enumerate() {
+                m[i][k] = p.w_tp[(i, col)];
+            }
+        }
+        let Some(tb) = solve_dense(m, rhs, 6) else {
+            return false;
+        };
+        let mut t = Tensions::zeros();
+        for j in 0..st.nfree {
+            t[st.free[j]] = st.z[j];
+        }
+        for (k, &col) in st.basic.iter().enumerate() {
+            t[col] = tb[k];
+        }
+        check_tensions(p, &t, tol, 1e-9 * p.t_max.max(1.0)).is_ok()
+    }
+
+    fn try_cert_reuse(&self, p: &Problem, tol: f64) -> bool {
+        self.cert.as_ref().is_some_and(|c| c.is_valid(p, tol))
+    }
+}
+
+/// Seidel's LP in 2-D for a feasible point: `rows` are `[a0, a1, b]` (a·z ≤ b, max-norm
+/// normalised or zero), the box is `[lo, hi]²`. Deterministic (fixed order).
+fn seidel2(rows: &[[f64; 3]], lo: f64, hi: f64, eps: f64) -> Option<[f64; 2]> {
+    if lo > hi + eps {
+        return None;
+    }
+    let mid = 0.5 * (lo + hi);
+    let mut z = [mid, mid];
+    for i in 0..rows.len() {
+        let [a0, a1, b] = rows[i];
+        if a0 * z[0] + a1 * z[1] - b <= eps {
+            continue;
+        }
+        // On the line a·z = b: eliminate the larger coefficient.
+        let (k, o) = if a0.abs() >= a1.abs() { (0, 1) } else { (1, 0) };
+        let ak = rows[i][k];
+        if ak.abs() <= 1e-12 {
+            return None; // 0 ≤ b < −eps
+        }
+        // z_k = c0 + q z_o
+        let c0 = b / ak;
+        let q = -rows[i][o] / ak;
+        // z_o interval from the box on z_o and on z_k.
+        let (mut l, mut h) = (lo, hi);
+        let mut bound = |a: f64, bb: f64| -> bool {
+            // a · z_o ≤ bb
+            if a > 1e-12 {
+                h = h.min(bb / a);
+            } else if a < -1e-12 {
+                l = l.max(bb / a);
+            } else if bb < -eps {
+                return false;
+            }
+            true
+        };
+        // lo ≤ c0 + q z_o ≤ hi
+        if !bound(q, hi - c0) || !bound(-q, c0 - lo) {
+            return None;
+        }
+        for rj in &rows[..i] {
+            // rj.a_k (c0 + q z_o) + rj.a_o z_o ≤ rj.b
+            let a = rj[o] + rj[k] * q;
+            let bb = rj[2] - rj[k] * c0;
+            let nrm = rj[0].abs().max(rj[1].abs()).max(1e-300);
+            let _ = nrm;
+            if !bound(a, bb) {
+                return None;
+            }
+        }
+        if l > h + eps {
+            return None;
+        }
+        let zo = 0.5 * (l + h);
+        z[o] = zo;
+        z[k] = c0 + q * zo;
+    }
+    Some(z)
+}
+
+impl Feasibility for FastSeidel {
+    fn name(&self) -> &'static str {
+        match self.variant {
+            Variant::General => "seidel",
+            Variant::R2 => "seidel2",
+            Variant::R2Reuse => "seidel2-reuse",
+        }
+    }
+
+    fn verdict(&mut self, p: &Problem, tol: f64) -> Result<Verdict, FeasibilityError> {
+        check_problem(p)?;
+        check_tol(tol)?;
+        self.stats.tests += 1;
+        let s = self.margin_full(p, tol)?.s;
+        Ok(Verdict::from_margin(s, tol))
+    }
+
+    fn counts(&mut self, p: &Problem, tol: f64) -> Result<bool, FeasibilityError> {
+        check_problem(p)?;
+        check_tol(tol)?;
+        self.stats.tests += 1;
+        if self.variant != Variant::R2Reuse {
+            return self.counts_full(p, tol);
+        }
+        if self.last_infeasible {
+            if self.try_cert_reuse(p, tol) {
+                self.stats.infeasible_hits += 1;
+                return Ok(false);
+            }
+            if self.try_feasible_reuse(p, tol) {
+                self.stats.feasible_hits += 1;
+                self.last_infeasible = false;
+                return Ok(true);
+            }
+        } else {
+            if self.try_feasible_reuse(p, tol) {
+                self.stats.feasible_hits += 1;
+                return Ok(true);
+            }
+            if self.try_cert_reuse(p, tol) {
+                self.stats.infeasible_hits += 1;
+                self.last_infeasible = true;
+                return Ok(false);
+            }
+        }
+        let sol = self.margin_full(p, tol)?;
+        let c = sol.s > -tol;
+        if c {
+            if sol.state.is_some() {
+                self.feasible = sol.state;
+            }
+        } else if sol.cert.is_some() {
+            self.cert = sol.cert;
+        }
+        self.last_infeasible = !c;
+        Ok(c)
+    }
+
+    fn margin(&mut self, p: &Problem) -> Result<f64, FeasibilityError> {
+        check_problem(p)?;
+        self.stats.tests += 1;
+        Ok(self.margin_full(p, 0.0)?.s)
+    }
+
+    fn solve(&mut self, p: &Problem, tol: f64) -> Result<Outcome, FeasibilityError> {
+        check_problem(p)?;
+        check_tol(tol)?;
+        self.stats.tests += 1;
+        let sol = self.margin_full(p, tol)?;
+        let verdict = Verdict::from_margin(sol.s, tol);
+        Ok(Outcome {
+            verdict,
+            margin: Some(sol.s),
+            tensions: if verdict.counts() { sol.t } else { None },
+            certificate: if verdict == Verdict::Infeasible {
+                sol.cert
+            } else {
+                None
+            },
+        })
+    }
+
+    fn reset(&mut self) {
+        self.feasible = None;
+        self.cert = None;
+        self.last_infeasible = false;
+    }
+
+    fn stats(&self) -> Stats {
+        self.stats
+    }
+}

@@ -1,0 +1,399 @@
+//! Seidel's small-dimensional linear programming (Seidel 1991), exact up to rounding, on
+//! fixed-size arrays, with a deterministic constraint order and a lexicographic objective.
+//!
+//! Problem: maximise lexicographically `(c₀·x, c₁·x, …)` subject to `a_j·x ≤ b_j` and the
+//! box `lo ≤ x ≤ hi` (always finite). A violated constraint is made tight and the problem
+//! recursed on its hyperplane, eliminating the variable with the largest coefficient; the
+//! eliminated variable's box becomes two ordinary constraints one level down. With no
+//! objective left in a 1-D subproblem the midpoint of the feasible interval is taken.
+//!
+//! The solution carries its *basis*: the ids of the `d` constraints (or box bounds) that
+//! define it, which the callers use for dual multipliers.
+
+/// Largest dimension handled.
+pub const MAXD: usize = 8;
+/// Largest number of constraints of one level (the caller's rows plus two per level).
+pub const MAXROWS: usize = 64;
+/// Id of "no constraint" (a midpoint coordinate) in a basis.
+pub const NONE: u16 = u16::MAX;
+
+const TINY: f64 = 1e-12;
+
+/// One constraint `a·x ≤ b` with an id chosen by the caller.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Row {
+    /// Normal (first `d` entries used).
+    pub a: [f64; MAXD],
+    /// Right-hand side.
+    pub b: f64,
+    /// Caller's id, reported in the basis.
+    pub id: u16,
+}
+
+impl Row {
+    /// The zero row.
+    pub const ZERO: Row = Row {
+        a: [0.0; MAXD],
+        b: 0.0,
+        id: NONE,
+    };
+}
+
+/// A small LP with its own scratch levels (allocated once, reused by every solve).
+pub struct Lp {
+    /// Dimension `d ≤ MAXD`.
+    pub d: usize,
+    /// Number of rows used in [`Lp::rows`].
+    pub m: usize,
+    /// Box lower bounds.
+    pub lo: [f64; MAXD],
+    /// Box upper bounds.
+    pub hi: [f64; MAXD],
+    /// Ids of the lower box bounds (reported in the basis).
+    pub lo_id: [u16; MAXD],
+    /// Ids of the upper box bounds.
+    pub hi_id: [u16; MAXD],
+    /// Lexicographic objectives (maximised in order); `nobj` of them are used.
+    pub obj: [[f64; MAXD]; MAXD + 1],
+    /// Number of objectives (0: any feasible point).
+    pub nobj: usize,
+    /// Feasibility tolerance on the normalised rows (absolute, in the units of `x`).
+    pub eps: f64,
+    levels: Box<[[Row; MAXROWS]; MAXD + 1]>,
+}
+
+impl Default for Lp {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Lp {
+    /// An empty LP.
+    pub fn new() -> Self {
+        Lp {
+            d: 0,
+            m: 0,
+            lo: [0.0; MAXD],
+            hi: [0.0; MAXD],
+            lo_id: [NONE; MAXD],
+            hi_id: [NONE; MAXD],
+            obj: [[0.0; MAXD]; MAXD + 1],
+            nobj: 0,
+            eps: 1e-10,
+            levels: Box::new([[Row::ZERO; MAXROWS]; MAXD + 1]),
+        }
+    }
+
+    /// The input rows (level 0); set `m` to the number used.
+    pub fn rows(&self) -> &[Row; MAXROWS] {
+        &self.levels[0]
+    }
+
+    /// Mutable input rows.
+    pub fn rows_mut(&mut self) -> &mut [Row; MAXROWS] {
+        &mut self.levels[0]
+    }
+
+    /// Push a row, normalised to unit max-norm; a row with a (near) zero normal is kept as a
+    /// constant check. Returns the factor `f` the row was multiplied by (0 when `m` is full).
+    pub fn push(&mut self, a: &[f64], b: f64, id: u16) -> f64 {
+        if self.m >= MAXROWS {
+            return 0.0;
+        }
+        let d = self.d;
+        let mut nrm: f64 = 0.0;
+        for &v in &a[..d] {
+            nrm = nrm.max(v.abs());
+        }
+        let f = if nrm > TINY { 1.0 / nrm } else { 1.0 };
+        let r = &mut self.levels[0][self.m];
+        for l in 0..d {
+            r.a[l] = if nrm > TINY { a[l] * f } else { 0.0 };
+        }
+        r.b = b * f;
+        r.id = id;
+        self.m += 1;
+        f
+    }
+
+    /// Solve. On success `x` (first `d` entries) is the lexicographic optimum and `basis`
+    /// (first `d` entries) the ids of its defining constraints; `false` means infeasible.
+    pub fn solve(&mut self, x: &mut [f64; MAXD], basis: &mut [u16; MAXD]) -> bool {
+        if self.m > MAXROWS || self.d > MAXD {
+            return false;
+        }
+        rec(
+            &mut self.levels[..],
+            self.m,
+            self.d,
+            &self.lo,
+            &self.hi,
+            &self.lo_id,
+            &self.hi_id,
+            &self.obj,
+            self.nobj,
+            self.eps,
+            x,
+            basis,
+        )
+    }
+}
+
+#[inline]
+fn first_sign(obj: &[[f64; MAXD]], nobj: usize, k: usize) -> f64 {
+    for o in obj.iter().take(nobj) {
+        let c = o[k];
+        if c > TINY {
+            return 1.0;
+        }
+        if c < -TINY {
+            return -1.0;
+        }
+    }
+    0.0
+}
+
+#[allow(clippy::too_many_arguments)]
+fn rec(
+    levels: &mut [[Row; MAXROWS]],
+    m: usize,
+    d: usize,
+    lo: &[f64; MAXD],
+    hi: &[f64; MAXD],
+    lo_id: &[u16; MAXD],
+    hi_id: &[u16; MAXD],
+    obj: &[[f64; MAXD]; MAXD + 1],
+    nobj: usize,
+    eps: f64,
+    x: &mut [f64; MAXD],
+    basis: &mut [u16; MAXD],
+) -> bool {
+    let (cur, rest) = match levels.split_first_mut() {
+        Some(v) => v,
+        None => return false,
+    };
+    let rows = &cur[..m];
+    if d == 0 {
+        return rows.iter().all(|r| r.b >= -eps);
+    }
+    if d == 1 {
+        let (mut l, mut h) = (lo[0], hi[0]);
+        let (mut lid, mut hid) = (lo_id[0], hi_id[0]);
+        for r in rows {
+            let a = r.a[0];
+            if a > TINY {
+                let u = r.b / a;
+                if u < h {
+                    h = u;
+                    hid = r.id;
+                }
+            } else if a < -TINY {
+                let u = r.b / a;
+                if u > l {
+                    l = u;
+                    lid = r.id;
+                }
+            } else if r.b < -eps {
+                return false;
+            }
+        }
+        if l > h {
+            if l - h > eps {
+                return false;
+            }
+            x[0] = 0.5 * (l + h);
+            basis[0] = hid;
+            return true;
+        }
+        let sg = first_sign(obj, nobj, 0);
+        if sg > 0.0 {
+            x[0] = h;
+            basis[0] = hid;
+        } else if sg < 0.0 {
+            x[0] = l;
+            basis[0] = lid;
+        } else {
+            x[0] = 0.5 * (l + h);
+            basis[0] = NONE;
+        }
+        return true;
+    }
+    // d ≥ 2: start at the box's lexicographic optimum.
+    for k in 0..d {
+        let sg = first_sign(obj, nobj, k);
+        if sg > 0.0 {
+            x[k] = hi[k];
+            basis[k] = hi_id[k];
+        } else if sg < 0.0 {
+            x[k] = lo[k];
+            basis[k] = lo_id[k];
+        } else {
+            x[k] = 0.5 * (lo[k] + hi[k]);
+            basis[k] = NONE;
+        }
+    }
+    for i in 0..m {
+        let ri = rows[i];
+        let mut v = -ri.b;
+        for l in 0..d {
+            v += ri.a[l] * x[l];
+        }
+        if v <= eps {
+            continue;
+        }
+        // Violated: the new optimum lies on a_i·x = b_i. Eliminate the largest coefficient.
+        let mut k = 0;
+        let mut big = 0.0;
+        for l in 0..d {
+            if ri.a[l].abs() > big {
+                big = ri.a[l].abs();
+                k = l;
+            }
+        }
+        if big <= TINY {
+            return false; // constant row 0 ≤ b < −eps
+        }
+        // x_k = c0 + Σ_{l≠k} q_l x_l  (q indexed in the reduced numbering)
+        let inv = 1.0 / ri.a[k];
+        let c0 = ri.b * inv;
+        let mut q = [0.0; MAXD];
+        let mut map = [0usize; MAXD];
+        let mut dd = 0;
+        for l in 0..d {
+            if l != k {
+                q[dd] = -ri.a[l] * inv;
+                map[dd] = l;
+                dd += 1;
+            }
+        }
+        let next = &mut rest[0];
+        let mut m2 = 0;
+        let mut push = |a: &[f64; MAXD], b: f64, id: u16, next: &mut [Row; MAXROWS]| {
+            if m2 >= MAXROWS {
+                return;
+            }
+            let mut nrm: f64 = 0.0;
+            for l in 0..dd {
+                nrm = nrm.max(a[l].abs());
+            }
+            let r = &mut next[m2];
+            if nrm > TINY {
+                let f = 1.0 / nrm;
+                for l in 0..dd {
+                    r.a[l] = a[l] * f;
+                }
+                r.b = b * f;
+            } else {
+                for l in 0..dd {
+                    r.a[l] = 0.0;
+                }
+                r.b = b;
+            }
+            r.id = id;
+            m2 += 1;
+        };
+        // Box rows of x_k first (they are always present).
+        let mut a2 = [0.0; MAXD];
+        a2[..dd].copy_from_slice(&q[..dd]);
+        push(&a2, hi[k] - c0, hi_id[k], next);
+        for l in 0..dd {
+            a2[l] = -q[l];
+        }
+        push(&a2, c0 - lo[k], lo_id[k], next);
+        for rj in rows.iter().take(i) {
+            let ak = rj.a[k];
+            for l in 0..dd {
+                a2[l] = rj.a[map[l]] + ak * q[l];
+            }
+            push(&a2, rj.b - ak * c0, rj.id, next);
+        }
+        let mut lo2 = [0.0; MAXD];
+        let mut hi2 = [0.0; MAXD];
+        let mut lid2 = [NONE; MAXD];
+        let mut hid2 = [NONE; MAXD];
+        let mut obj2 = [[0.0; MAXD]; MAXD + 1];
+        for l in 0..dd {
+            lo2[l] = lo[map[l]];
+            hi2[l] = hi[map[l]];
+            lid2[l] = lo_id[map[l]];
+            hid2[l] = hi_id[map[l]];
+        }
+        for o in 0..nobj {
+            let ck = obj[o][k];
+            for l in 0..dd {
+                obj2[o][l] = obj[o][map[l]] + ck * q[l];
+            }
+        }
+        let mut x2 = [0.0; MAXD];
+        let mut b2 = [NONE; MAXD];
+        if !rec(
+            rest, m2, dd, &lo2, &hi2, &lid2, &hid2, &obj2, nobj, eps, &mut x2, &mut b2,
+        ) {
+            return false;
+        }
+        let mut xk = c0;
+        for l in 0..dd {
+            x[map[l]] = x2[l];
+            xk += q[l] * x2[l];
+        }
+        x[k] = xk;
+        basis[..dd].copy_from_slice(&b2[..dd]);
+        basis[dd] = ri.id;
+    }
+    true
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn square_2d() {
+        // maximise x + y in [0,1]² with x + y ≤ 1.5 and x ≤ 0.8
+        let mut lp = Lp::new();
+        lp.d = 2;
+        lp.lo = [0.0; MAXD];
+        lp.hi = [1.0; MAXD];
+        lp.obj[0][0] = 1.0;
+        lp.obj[0][1] = 1.0;
+        lp.obj[1][0] = 1.0;
+        lp.nobj = 2;
+        let mut a = [0.0; MAXD];
+        a[0] = 1.0;
+        a[1] = 1.0;
+        lp.push(&a, 1.5, 0);
+        a[1] = 0.0;
+        lp.push(&a, 0.8, 1);
+        let mut x = [0.0; MAXD];
+        let mut b = [NONE; MAXD];
+        assert!(lp.solve(&mut x, &mut b));
+        assert!((x[0] - 0.8).abs() < 1e-12 && (x[1] - 0.7).abs() < 1e-12, "{x:?}");
+        // infeasible: x + y ≥ 1.7
+        a[0] = -1.0;
+        a[1] = -1.0;
+        lp.push(&a, -1.7, 2);
+        assert!(!lp.solve(&mut x, &mut b));
+    }
+
+    #[test]
+    fn cube_3d() {
+        // maximise z s.t. z ≤ x, z ≤ y, x + y ≤ 1 in [-5,5]³: z = 0.5
+        let mut lp = Lp::new();
+        lp.d = 3;
+        lp.lo = [-5.0; MAXD];
+        lp.hi = [5.0; MAXD];
+        lp.obj[0][2] = 1.0;
+        lp.nobj = 1;
+        lp.push(&[-1.0, 0.0, 1.0], 0.0, 0);
+        lp.push(&[0.0, -1.0, 1.0], 0.0, 1);
+        lp.push(&[1.0, 1.0, 0.0], 1.0, 2);
+        let mut x = [0.0; MAXD];
+        let mut b = [NONE; MAXD];
+        assert!(lp.solve(&mut x, &mut b));
+        assert!((x[2] - 0.5).abs() < 1e-12, "{x:?}");
+        let mut ids: Vec<u16> = b[..3].to_vec();
+        ids.sort();
+        assert_eq!(ids, vec![0, 1, 2]);
+    }
+}
