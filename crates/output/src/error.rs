@@ -46,8 +46,9 @@ pub enum OutputError {
         /// The offending value.
         value: f64,
     },
-    /// The file is not what the reader expected (e.g. a message that is not JSON).
-    #[error("unexpected content in {}: {reason}", path.display())]
+    /// The file's content is not what a reader expected, or a request does not fit the
+    /// file (e.g. a free-form JSON message on one of the scene topics).
+    #[error("{}: {reason}", path.display())]
     Format {
         /// The file being read.
         path: PathBuf,

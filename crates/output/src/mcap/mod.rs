@@ -21,6 +21,22 @@
 //! exactly one arrangement at a time. Write scenes with increasing log times (e.g. rank
 //! k at k seconds).
 //!
+//! # What one sees in Foxglove
+//!
+//! Open the file, add a 3-D panel with display frame `world`. The frame box is drawn as
+//! thin grey edges with the F0 axes (x red, y green, z blue) at the origin; the exit
+//! points are orange spheres labelled with their names; the caption floats above the
+//! box. The plate is a translucent disc in frame `plate` (so it sits at p with
+//! orientation R) with its own axes; anchor candidates are spheres on it, green for
+//! `loop` anchors and blue for `single` ones, opaque, larger and labelled when used,
+//! faint when not. Each cable is a line from its exit to its anchor, coloured like its
+//! anchor and labelled with its name at mid-length. The workspace grid is a point cloud
+//! (Foxglove picks the "RGBA (separate fields)" colour mode): feasible points on the
+//! viridis colormap from dark violet (margin 0) to yellow (largest margin of the grid),
+//! infeasible points faint grey. Clicking an entity shows its metadata (names,
+//! positions, roles, cable lengths). The `/ranking` messages show in a Raw Messages or
+//! Table panel.
+//!
 //! ```
 //! use cablespace_output::mcap::{Scene, SceneWriter, read_summary};
 //! # let dir = std::env::temp_dir().join(format!("cablespace-doc-{}", std::process::id()));
