@@ -8,7 +8,10 @@ use std::time::Instant;
 fn main() {
     let robot = default_robot();
     let mut rng = Rng::new(7);
-    for (label, mode) in [("platform", Mode::Platform), ("hybrid μ=0.1", Mode::Hybrid(0.1))] {
+    for (label, mode) in [
+        ("platform", Mode::Platform),
+        ("hybrid μ=0.1", Mode::Hybrid(0.1)),
+    ] {
         // 20 arrangements × 11³ grid points, in grid order.
         let mut seqs: Vec<Vec<Problem>> = Vec::new();
         for _ in 0..20 {
@@ -17,7 +20,11 @@ fn main() {
             for k in 0..=10 {
                 for j in 0..=10 {
                     for i in 0..=10 {
-                        let p = [-2.0 + 0.4 * i as f64, -1.75 + 0.35 * j as f64, 0.4 * k as f64];
+                        let p = [
+                            -2.0 + 0.4 * i as f64,
+                            -1.75 + 0.35 * j as f64,
+                            0.4 * k as f64,
+                        ];
                         if let Some(q) = robot.problem(&arr, p, mode, 1.0, 50.0) {
                             v.push(q);
                         }
@@ -29,7 +36,11 @@ fn main() {
         let total: usize = seqs.iter().map(|s| s.len()).sum();
         for a in registry() {
             let mut alg = by_name(a.name).unwrap();
-            let seqs_used = if a.name == "reference" { &seqs[..1] } else { &seqs[..] };
+            let seqs_used = if a.name == "reference" {
+                &seqs[..1]
+            } else {
+                &seqs[..]
+            };
             let cnt: usize = seqs_used.iter().map(|s| s.len()).sum();
             let t0 = Instant::now();
             let mut feas = 0;

@@ -61,7 +61,9 @@ impl Certificate {
     /// (so that s* < −tol), with a margin above floating-point rounding.
     pub fn is_valid(&self, p: &Problem, tol: f64) -> bool {
         let (gap, guard) = self.gap(p, tol);
-        gap.is_finite() && gap > guard && (self.y.iter().chain(self.lambda.iter())).all(|v| v.is_finite())
+        gap.is_finite()
+            && gap > guard
+            && (self.y.iter().chain(self.lambda.iter())).all(|v| v.is_finite())
     }
 }
 
@@ -146,8 +148,10 @@ pub struct AlgorithmInfo {
     pub make: fn() -> Box<dyn Feasibility>,
 }
 
-/// The fastest exact algorithm: elimination, 2-D Seidel LP and certificate reuse.
-pub const DEFAULT_ALGORITHM: &str = "seidel2-reuse";
+/// The fastest exact algorithm as measured (elimination + dedicated 2-D Seidel LP).
+/// `seidel2-reuse` is not faster yet: its full solves run the 3-D margin LP to get a
+/// centre and a certificate, which costs more than the reuse saves on a coarse grid.
+pub const DEFAULT_ALGORITHM: &str = "seidel2";
 
 static REGISTRY: &[AlgorithmInfo] = &[
     AlgorithmInfo {
@@ -185,7 +189,11 @@ pub fn by_name(name: &str) -> Result<Box<dyn Feasibility>, FeasibilityError> {
         .map(|a| (a.make)())
         .ok_or_else(|| FeasibilityError::UnknownAlgorithm {
             name: name.to_string(),
-            known: REGISTRY.iter().map(|a| a.name).collect::<Vec<_>>().join(", "),
+            known: REGISTRY
+                .iter()
+                .map(|a| a.name)
+                .collect::<Vec<_>>()
+                .join(", "),
         })
 }
 
@@ -212,10 +220,16 @@ pub fn check_problem(p: &Problem) -> Result<(), FeasibilityError> {
     }
     if let Some(b) = &p.band {
         if !(b.mu.is_finite() && b.mu >= 0.0) {
-            return bad(format!("moment tolerance μ = {} must be finite and ≥ 0", b.mu));
+            return bad(format!(
+                "moment tolerance μ = {} must be finite and ≥ 0",
+                b.mu
+            ));
         }
         if !(b.r_d.is_finite() && b.r_d >= 0.0) {
-            return bad(format!("drum radius r_d = {} must be finite and ≥ 0", b.r_d));
+            return bad(format!(
+                "drum radius r_d = {} must be finite and ≥ 0",
+                b.r_d
+            ));
         }
         if !b.offset.iter().all(|v| v.is_finite()) {
             return bad("non-finite external moment".into());
@@ -277,7 +291,9 @@ pub fn check_tensions(p: &Problem, t: &Tensions, tol: f64, slack: f64) -> Result
             scale += v.abs();
         }
     }
-    let rmax = (0..6).map(|i| (res[i] - p.wrench[i]).abs()).fold(0.0, f64::max);
+    let rmax = (0..6)
+        .map(|i| (res[i] - p.wrench[i]).abs())
+        .fold(0.0, f64::max);
     if !(rmax <= 1e-9 * scale.max(1.0) + slack) {
         return Err(format!("equality residual {rmax:e} (scale {scale:e})"));
     }

@@ -38,17 +38,23 @@ impl Default for Elim {
 }
 
 /// Eliminate `[W_TP | w]` of `p` (Gauss–Jordan, full pivoting) into `e`.
+///
+/// Column-major with a row mask instead of row swaps: each pivot step is a branch-free
+/// 6-wide update of every remaining column.
 pub(crate) fn eliminate(p: &Problem, e: &mut Elim) {
     let n = p.n;
-    let mut a = [[0.0f64; MAX_CABLES + 1]; 6];
+    let mut c = [[0.0f64; 6]; MAX_CABLES + 1];
     let mut wmax: f64 = 0.0;
-    for i in 0..6 {
-        for j in 0..n {
-            let v = p.w_tp[(i, j)];
-            a[i][j] = v;
-            wmax = wmax.max(v.abs());
+    let data = p.w_tp.as_slice();
+    for j in 0..n {
+        let col: &[f64] = &data[6 * j..6 * j + 6];
+        for i in 0..6 {
+            c[j][i] = col[i];
+            wmax = wmax.max(col[i].abs());
         }
-        a[i][MAX_CABLES] = p.wrench[i];
+    }
+    for i in 0..6 {
+        c[MAX_CABLES][i] = p.wrench[i];
     }
     let mut rem = [0usize; MAX_CABLES];
     for (j, r) in rem.iter_mut().enumerate().take(n) {
@@ -58,14 +64,16 @@ pub(crate) fn eliminate(p: &Problem, e: &mut Elim) {
     let thr = RANK_TOL * wmax;
     let mut rank = 0;
     let mut minpiv = f64::INFINITY;
+    let mut rowfree = [1.0f64; 6];
+    let mut prow = [0usize; 6];
     while rank < 6 && nrem > 0 {
-        let k = rank;
-        let mut bi = k;
+        let mut bi = 0;
         let mut bj = 0;
         let mut big = -1.0;
-        for i in k..6 {
-            for (jj, &j) in rem[..nrem].iter().enumerate() {
-                let v = a[i][j].abs();
+        for (jj, &j) in rem[..nrem].iter().enumerate() {
+            let col = &c[j];
+            for i in 0..6 {
+                let v = col[i].abs() * rowfree[i];
                 if v > big {
                     big = v;
                     bi = i;
@@ -77,49 +85,45 @@ pub(crate) fn eliminate(p: &Problem, e: &mut Elim) {
             break;
         }
         minpiv = minpiv.min(big);
-        a.swap(k, bi);
         let col = rem[bj];
         rem[bj] = rem[nrem - 1];
         nrem -= 1;
-        let inv = 1.0 / a[k][col];
-        for &j in &rem[..nrem] {
-            a[k][j] *= inv;
+        let pc = c[col];
+        let inv = 1.0 / pc[bi];
+        let mut mult = [0.0f64; 6];
+        for i in 0..6 {
+            mult[i] = pc[i] * inv;
         }
-        a[k][MAX_CABLES] *= inv;
-        a[k][col] = 1.0;
-        let pr = a[k];
-        for (i, row) in a.iter_mut().enumerate() {
-            if i == k {
-                continue;
+        mult[bi] = 1.0 - inv;
+        for &j in rem[..nrem].iter().chain(std::iter::once(&MAX_CABLES)) {
+            let cj = &mut c[j];
+            let f = cj[bi];
+            for i in 0..6 {
+                cj[i] -= mult[i] * f;
             }
-            let f = row[col];
-            if f != 0.0 {
-                for &j in &rem[..nrem] {
-                    row[j] -= f * pr[j];
-                }
-                row[MAX_CABLES] -= f * pr[MAX_CABLES];
-                row[col] = 0.0;
-            }
+            cj[bi] = f * inv;
         }
-        e.basic[k] = col;
+        rowfree[bi] = 0.0;
+        prow[rank] = bi;
+        e.basic[rank] = col;
         rank += 1;
     }
     e.rank = rank;
-    // Keep the free columns in increasing cable order (deterministic, readable).
     let free = &mut rem[..nrem];
     free.sort_unstable();
     e.nfree = nrem;
     e.free[..nrem].copy_from_slice(free);
     for k in 0..rank {
+        let r = prow[k];
         for (jj, &j) in e.free[..nrem].iter().enumerate() {
-            e.y[k][jj] = a[k][j];
+            e.y[k][jj] = c[j][r];
         }
-        e.x[k] = a[k][MAX_CABLES];
+        e.x[k] = c[MAX_CABLES][r];
     }
     let scale = p.wrench.amax() + (n as f64) * wmax * p.t_max;
     let mut inc: f64 = 0.0;
-    for row in a.iter().skip(rank) {
-        inc = inc.max(row[MAX_CABLES].abs());
+    for i in 0..6 {
+        inc = inc.max(c[MAX_CABLES][i].abs() * rowfree[i]);
     }
     e.inconsistency = if scale > 0.0 { inc / scale } else { inc };
     e.well_conditioned = rank == 0 || minpiv >= COND_TOL * wmax;

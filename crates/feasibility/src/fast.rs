@@ -64,9 +64,13 @@ pub struct FastSeidel {
     reference: Option<Reference>,
     stats: Stats,
     feasible: Option<FeasibleState>,
-    cert: Option<Certificate>,
+    /// Most recent verified certificates, most recently useful first.
+    certs: [Option<Certificate>; NCERT],
     last_infeasible: bool,
 }
+
+/// Number of certificates kept for reuse.
+const NCERT: usize = 4;
 
 impl FastSeidel {
     /// A new instance of `variant`.
@@ -78,7 +82,7 @@ impl FastSeidel {
             reference: None,
             stats: Stats::default(),
             feasible: None,
-            cert: None,
+            certs: [None; NCERT],
             last_infeasible: false,
         }
     }
@@ -173,9 +177,7 @@ impl FastSeidel {
                 a[j] = -e.y[k][j];
             }
             lp.push(&a, hi - e.x[k], e.basic[k] as u16);
-            for j in 0..r {
-                a[j] = e.y[k][j];
-            }
+            a[..r].copy_from_slice(&e.y[k][..r]);
             lp.push(&a, e.x[k] - lo, ID_LOWER + e.basic[k] as u16);
         }
         if let Some(b) = &p.band {
@@ -328,9 +330,7 @@ impl FastSeidel {
                     a[j] = -e.y[k][j];
                 }
                 scales[lp.m] = lp.push(&a, p.t_max - e.x[k], e.basic[k] as u16);
-                for j in 0..r {
-                    a[j] = e.y[k][j];
-                }
+                a[..r].copy_from_slice(&e.y[k][..r]);
                 scales[lp.m] = lp.push(&a, e.x[k] - p.t_min, ID_LOWER + e.basic[k] as u16);
             }
             for j in 0..r {
@@ -348,8 +348,7 @@ impl FastSeidel {
                     for j in 0..r {
                         a[j] = -g[k][j];
                     }
-                    scales[lp.m] =
-                        lp.push(&a, b.mu + b.offset[k] + c[k], ID_BAND_MINUS + k as u16);
+                    scales[lp.m] = lp.push(&a, b.mu + b.offset[k] + c[k], ID_BAND_MINUS + k as u16);
                 }
             }
             let mut x = [0.0; MAXD];
@@ -475,7 +474,11 @@ impl FastSeidel {
             y: Vector6::from_column_slice(&y),
             lambda: Vector3::new(-lpm[0], -lpm[1], -lpm[2]),
         };
-        if cert.is_valid(p, tol) { Some(cert) } else { None }
+        if cert.is_valid(p, tol) {
+            Some(cert)
+        } else {
+            None
+        }
     }
 
     /// Try the stored feasible basis and centre at `p`.
@@ -511,8 +514,18 @@ impl FastSeidel {
         check_tensions(p, &t, tol, 1e-9 * p.t_max.max(1.0)).is_ok()
     }
 
-    fn try_cert_reuse(&self, p: &Problem, tol: f64) -> bool {
-        self.cert.as_ref().is_some_and(|c| c.is_valid(p, tol))
+    fn try_cert_reuse(&mut self, p: &Problem, tol: f64) -> bool {
+        for k in 0..NCERT {
+            match &self.certs[k] {
+                None => return false,
+                Some(c) if c.is_valid(p, tol) => {
+                    self.certs[..=k].rotate_right(1);
+                    return true;
+                }
+                _ => {}
+            }
+        }
+        false
     }
 }
 
@@ -627,7 +640,8 @@ impl Feasibility for FastSeidel {
                 self.feasible = sol.state;
             }
         } else if sol.cert.is_some() {
-            self.cert = sol.cert;
+            self.certs.rotate_right(1);
+            self.certs[0] = sol.cert;
         }
         self.last_infeasible = !c;
         Ok(c)
@@ -659,7 +673,7 @@ impl Feasibility for FastSeidel {
 
     fn reset(&mut self) {
         self.feasible = None;
-        self.cert = None;
+        self.certs = [None; NCERT];
         self.last_infeasible = false;
     }
 

@@ -11,9 +11,16 @@
 //! - `reference`: the clarabel interior-point LP of the margin (slow, the referee);
 //! - `seidel`: Gaussian elimination with full pivoting to `t_B = x − Y z`, then an exact
 //!   Seidel LP in the `r = n − rank` free tensions (any `r ≤` [`seidel::MAXD`]);
-//! - `seidel2`: the same with a dedicated 2-D LP for `r = 2` (the default robot);
-//! - `seidel2-reuse` ([`DEFAULT_ALGORITHM`]): `seidel2` plus reuse of the previous point's
-//!   feasible basis/centre and Farkas certificate.
+//! - `seidel2` ([`DEFAULT_ALGORITHM`]): the same with a dedicated 2-D LP for `r = 2` (the
+//!   default robot);
+//! - `seidel2-reuse`: `seidel2` plus reuse of the previous point's feasible basis/centre and
+//!   of the last Farkas certificates (full solves run the margin LP to produce them).
+//!
+//! Redundancy above [`seidel::MAXD`] (margin: `MAXD − 1`) goes to `reference` (counted as
+//! a fallback).
+
+// `!(x <= y)` is used on purpose throughout: it is true for NaN, which must fail checks.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 mod algo;
 mod elim;
@@ -27,3 +34,15 @@ pub use algo::*;
 pub use fast::{FastSeidel, Variant};
 pub use problem::*;
 pub use reference::Reference;
+
+/// Internal pieces exposed for timing experiments only (not a stable API).
+#[doc(hidden)]
+pub mod internals {
+    use crate::problem::Problem;
+    /// Run the elimination once and return the rank (timing only).
+    pub fn eliminate_rank(p: &Problem) -> usize {
+        let mut e = crate::elim::Elim::default();
+        crate::elim::eliminate(p, &mut e);
+        e.rank
+    }
+}

@@ -1,6 +1,8 @@
 //! The `reference` algorithm: the margin LP solved by clarabel (interior point).
 
-use crate::algo::{Certificate, Feasibility, Outcome, Stats, check_problem, check_tensions, check_tol};
+use crate::algo::{
+    Certificate, Feasibility, Outcome, Stats, check_problem, check_tensions, check_tol,
+};
 use crate::problem::{FeasibilityError, Problem, Tensions, Verdict};
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
@@ -160,9 +162,11 @@ impl Reference {
                     b.mu -= s * b.r_d;
                 }
                 // check_tensions with tol = 0 and the equality tolerance loosened.
-                check_loose(&shifted, &t, slack).map_err(|reason| FeasibilityError::BadSolution {
-                    solver: NAME,
-                    reason,
+                check_loose(&shifted, &t, slack).map_err(|reason| {
+                    FeasibilityError::BadSolution {
+                        solver: NAME,
+                        reason,
+                    }
                 })?;
                 Ok(RefSolution {
                     margin: s,
@@ -183,9 +187,15 @@ impl Reference {
                         lam[k] = sol.z[6 + 2 * n + 2 * k + 1] - sol.z[6 + 2 * n + 2 * k];
                     }
                 }
-                let cert = [Certificate { y, lambda: lam }, Certificate { y: -y, lambda: -lam }]
-                    .into_iter()
-                    .find(|c| c.is_valid(p, 0.0));
+                let cert = [
+                    Certificate { y, lambda: lam },
+                    Certificate {
+                        y: -y,
+                        lambda: -lam,
+                    },
+                ]
+                .into_iter()
+                .find(|c| c.is_valid(p, 0.0));
                 Ok(RefSolution {
                     margin: f64::NEG_INFINITY,
                     t: None,
@@ -210,7 +220,11 @@ impl Reference {
             verdict,
             margin: Some(r.margin),
             tensions: if verdict.counts() { r.t } else { None },
-            certificate: if verdict == Verdict::Infeasible { r.cert } else { None },
+            certificate: if verdict == Verdict::Infeasible {
+                r.cert
+            } else {
+                None
+            },
         })
     }
 }

@@ -368,7 +368,10 @@ mod tests {
         let mut x = [0.0; MAXD];
         let mut b = [NONE; MAXD];
         assert!(lp.solve(&mut x, &mut b));
-        assert!((x[0] - 0.8).abs() < 1e-12 && (x[1] - 0.7).abs() < 1e-12, "{x:?}");
+        assert!(
+            (x[0] - 0.8).abs() < 1e-12 && (x[1] - 0.7).abs() < 1e-12,
+            "{x:?}"
+        );
         // infeasible: x + y ≥ 1.7
         a[0] = -1.0;
         a[1] = -1.0;

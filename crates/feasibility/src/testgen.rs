@@ -72,7 +72,13 @@ pub struct Robot {
 }
 
 /// The wrist map `Aᵀ/r_o` of MODEL.md §4 for angles in degrees.
-pub fn wrist_matrix(r_s: f64, r_o: f64, alpha_deg: f64, beta_deg: f64, gamma_deg: [f64; 3]) -> Matrix3<f64> {
+pub fn wrist_matrix(
+    r_s: f64,
+    r_o: f64,
+    alpha_deg: f64,
+    beta_deg: f64,
+    gamma_deg: [f64; 3],
+) -> Matrix3<f64> {
     let (a, b) = (alpha_deg.to_radians(), beta_deg.to_radians());
     let mut am = Matrix3::zeros();
     for (i, g) in gamma_deg.iter().enumerate() {
@@ -176,7 +182,14 @@ impl Robot {
     }
 
     /// The problem at plate position `p` (R = I); `None` when a cable has zero length.
-    pub fn problem(&self, arr: &Arrangement, p: [f64; 3], mode: Mode, t_min: f64, t_max: f64) -> Option<Problem> {
+    pub fn problem(
+        &self,
+        arr: &Arrangement,
+        p: [f64; 3],
+        mode: Mode,
+        t_min: f64,
+        t_max: f64,
+    ) -> Option<Problem> {
         let n = arr.anchors.len().min(MAX_CABLES);
         let mut w_tp = SMatrix::<f64, 6, MAX_CABLES>::zeros();
         let pv = Vector3::from(p);
@@ -254,7 +267,11 @@ const BOUNDS: [(f64, f64); 3] = [(1.0, 50.0), (0.0, 100.0), (5.0, 20.0)];
 const MUS: [f64; 4] = [0.0, 0.01, 0.1, 1.0];
 
 fn random_point(rng: &mut Rng) -> [f64; 3] {
-    [rng.range(-2.0, 2.0), rng.range(-1.75, 1.75), rng.range(0.0, 4.0)]
+    [
+        rng.range(-2.0, 2.0),
+        rng.range(-1.75, 1.75),
+        rng.range(0.0, 4.0),
+    ]
 }
 
 /// Generates cases deterministically from a seed: sequences of 8 walk points, then
@@ -307,7 +324,11 @@ impl Generator {
         let (mode, a, b) = self.setting();
         let mut p = random_point(&mut self.rng);
         let step = self.rng.range(0.02, 0.4);
-        let dir = [self.rng.range(-1.0, 1.0), self.rng.range(-1.0, 1.0), self.rng.range(-1.0, 1.0)];
+        let dir = [
+            self.rng.range(-1.0, 1.0),
+            self.rng.range(-1.0, 1.0),
+            self.rng.range(-1.0, 1.0),
+        ];
         let mut first = true;
         for _ in 0..8 {
             if let Some(pr) = self.robot.problem(&arr, p, mode, a, b) {
@@ -339,14 +360,24 @@ impl Generator {
             let (Ok(s0), Ok(s1)) = (self.bisect.margin(&q0), self.bisect.margin(&q1)) else {
                 continue;
             };
-            if !(s0 > 0.0 && s1 < 0.0 && s1.is_finite()) && !(s1 > 0.0 && s0 < 0.0 && s0.is_finite()) {
+            let straddles = (s0 > 0.0 && s1 < 0.0 && s1.is_finite())
+                || (s1 > 0.0 && s0 < 0.0 && s0.is_finite());
+            if !straddles {
                 continue;
             }
             let (mut f, mut i) = if s0 > 0.0 { (p0, p1) } else { (p1, p0) };
-            let target = if self.rng.below(2) == 0 { self.tol } else { -self.tol };
+            let target = if self.rng.below(2) == 0 {
+                self.tol
+            } else {
+                -self.tol
+            };
             let mut best = None;
             for _ in 0..60 {
-                let m = [0.5 * (f[0] + i[0]), 0.5 * (f[1] + i[1]), 0.5 * (f[2] + i[2])];
+                let m = [
+                    0.5 * (f[0] + i[0]),
+                    0.5 * (f[1] + i[1]),
+                    0.5 * (f[2] + i[2]),
+                ];
                 let Some(q) = self.robot.problem(&arr, m, mode, a, b) else {
                     break;
                 };
@@ -484,9 +515,13 @@ pub struct AgreementReport {
 impl AgreementReport {
     /// Whether no algorithm disagreed, mismatched, produced NaN or invalid output.
     pub fn ok(&self) -> bool {
-        self.algorithms
-            .iter()
-            .all(|a| a.disagreements == 0 && a.margin_mismatches == 0 && a.nans == 0 && a.invalid_outputs == 0 && a.errors == 0)
+        self.algorithms.iter().all(|a| {
+            a.disagreements == 0
+                && a.margin_mismatches == 0
+                && a.nans == 0
+                && a.invalid_outputs == 0
+                && a.errors == 0
+        })
     }
 }
 
@@ -495,16 +530,31 @@ impl std::fmt::Display for AgreementReport {
         writeln!(
             f,
             "{} cases (walk {}, near-boundary {}, degenerate {}), reference: {} feasible, {} infeasible, {} boundary, {} errors",
-            self.cases, self.kinds[0], self.kinds[1], self.kinds[2], self.reference_verdicts[0],
-            self.reference_verdicts[1], self.reference_verdicts[2], self.reference_errors
+            self.cases,
+            self.kinds[0],
+            self.kinds[1],
+            self.kinds[2],
+            self.reference_verdicts[0],
+            self.reference_verdicts[1],
+            self.reference_verdicts[2],
+            self.reference_errors
         )?;
         for a in &self.algorithms {
             writeln!(
                 f,
                 "  {:<16} disagreements {} margin mismatches {} NaN {} invalid {} errors {} certificates {} | tests {} feasible hits {} certificate hits {} full {} fallbacks {}",
-                a.name, a.disagreements, a.margin_mismatches, a.nans, a.invalid_outputs, a.errors,
-                a.certificates, a.stats.tests, a.stats.feasible_hits, a.stats.infeasible_hits,
-                a.stats.full_solves, a.stats.fallbacks
+                a.name,
+                a.disagreements,
+                a.margin_mismatches,
+                a.nans,
+                a.invalid_outputs,
+                a.errors,
+                a.certificates,
+                a.stats.tests,
+                a.stats.feasible_hits,
+                a.stats.infeasible_hits,
+                a.stats.full_solves,
+                a.stats.fallbacks
             )?;
             for e in &a.examples {
                 writeln!(f, "    {e}")?;
@@ -533,7 +583,8 @@ pub fn agreement_run(
     } else {
         algorithms.to_vec()
     };
-    let mut algs: Vec<Box<dyn Feasibility>> = names.iter().map(|n| by_name(n)).collect::<Result<_, _>>()?;
+    let mut algs: Vec<Box<dyn Feasibility>> =
+        names.iter().map(|n| by_name(n)).collect::<Result<_, _>>()?;
     let mut reference = by_name("reference")?;
     let mut rep = AgreementReport {
         algorithms: names
@@ -577,7 +628,12 @@ pub fn agreement_run(
         for (a, r) in algs.iter_mut().zip(rep.algorithms.iter_mut()) {
             let fail = |r: &mut AlgorithmReport, what: String| {
                 if r.examples.len() < 5 {
-                    r.examples.push(format!("{what} (s_ref = {s_ref:e}, kind {:?}, n {}, band {})", case.kind, p.n, p.band.is_some()));
+                    r.examples.push(format!(
+                        "{what} (s_ref = {s_ref:e}, kind {:?}, n {}, band {})",
+                        case.kind,
+                        p.n,
+                        p.band.is_some()
+                    ));
                 }
             };
             match a.counts(p, tol) {
@@ -598,7 +654,11 @@ pub fn agreement_run(
                 Ok(v) => {
                     let clear = s_ref.abs() > 2.0 * tol + zone;
                     if (clear && v != v_ref)
-                        || matches!((v, v_ref), (Verdict::Feasible, Verdict::Infeasible) | (Verdict::Infeasible, Verdict::Feasible))
+                        || matches!(
+                            (v, v_ref),
+                            (Verdict::Feasible, Verdict::Infeasible)
+                                | (Verdict::Infeasible, Verdict::Feasible)
+                        )
                     {
                         r.disagreements += 1;
                         fail(r, format!("verdict {v:?} vs {v_ref:?}"));

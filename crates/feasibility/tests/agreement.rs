@@ -8,7 +8,10 @@ fn all_algorithms_agree_with_reference() {
     let rep = agreement_run(3000, 42, &[], DEFAULT_TOL).expect("run");
     println!("{rep}");
     assert!(rep.ok(), "{rep}");
-    assert!(rep.reference_verdicts[0] > 100 && rep.reference_verdicts[1] > 100, "{rep}");
+    assert!(
+        rep.reference_verdicts[0] > 100 && rep.reference_verdicts[1] > 100,
+        "{rep}"
+    );
 }
 
 #[test]
