@@ -1,1 +1,13 @@
-//! cablespace facade
+//! cablespace: exact, fast search of cable arrangements for a cable-driven parallel robot
+//! with a parallel spherical wrist. This crate re-exports the engine's crates:
+//!
+//! - [`model`]: the TOML config, the kinetostatic model (W_TP, w_g, W_SW), arrangements, grid;
+//! - [`feasibility`]: the wrench-feasibility algorithms (clarabel reference, exact Seidel LPs);
+//! - [`search`]: workspaces, the parallel ranked search, checkpoints, shards;
+//! - [`output`]: atomic CSV/JSON files and Foxglove MCAP scenes.
+#![deny(missing_docs)]
+
+pub use cablespace_feasibility as feasibility;
+pub use cablespace_model as model;
+pub use cablespace_output as output;
+pub use cablespace_search as search;

@@ -1,1 +1,13 @@
-//! placeholder
+//! The search over all cable arrangements (MODEL.md §6–7): evaluation of an arrangement on
+//! the grid, the parallel ranked search with exact top-K pruning, checkpoints, shards and
+//! their merge, and the result files.
+#![deny(missing_docs)]
+
+pub mod eval;
+pub mod files;
+pub mod search;
+pub mod workspace;
+
+pub use eval::{Evaluation, Evaluator};
+pub use search::{Hooks, Progress, SearchOptions, SearchRun, SearchState, Shard, ranking, run};
+pub use workspace::{Workspace, workspace};

@@ -1,0 +1,211 @@
+//! `cablespace bench`: speed and agreement of the feasibility algorithms.
+
+use crate::commands::{load_robot, resolve};
+use crate::{CmdResult, ConfigArgs, EvalArgs, Failure};
+use cablespace_feasibility::testgen::Rng;
+use cablespace_feasibility::{Problem, by_name, registry};
+use cablespace_search::Evaluator;
+use clap::Subcommand;
+use std::time::Instant;
+
+/// `cablespace bench …`.
+#[derive(Debug, Subcommand)]
+pub enum BenchCommand {
+    /// Median ns per test of every algorithm on the search's own workload (random
+    /// arrangements, every grid point in grid order, so certificates carry from point to
+    /// point), and its agreement with `reference` outside the boundary tolerance.
+    Feasibility {
+        /// Number of tests (rounded up to whole arrangements of grid points).
+        #[arg(long, default_value_t = 20_000)]
+        samples: usize,
+        #[command(flatten)]
+        config: ConfigArgs,
+        #[command(flatten)]
+        eval: EvalArgs,
+        /// Seed of the arrangement draw.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// One JSON object on stdout instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Compare every algorithm with `reference` on many random, near-boundary and
+    /// degenerate cases (both modes, several μ and tension bounds).
+    Agreement {
+        /// Number of cases.
+        #[arg(long, default_value_t = 100_000)]
+        cases: usize,
+        /// Seed.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// One JSON object on stdout instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+pub fn run(cmd: BenchCommand) -> CmdResult {
+    match cmd {
+        BenchCommand::Feasibility {
+            samples,
+            config,
+            eval,
+            seed,
+            json,
+        } => feasibility(samples, &config, &eval, seed, json),
+        BenchCommand::Agreement { cases, seed, json } => agreement(cases, seed, json),
+    }
+}
+
+/// One arrangement's problems in grid order (zero-length poses left out).
+struct Batch {
+    problems: Vec<Problem>,
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n == 0 {
+        0.0
+    } else if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+fn feasibility(samples: usize, config: &ConfigArgs, eval_args: &EvalArgs, seed: u64, json: bool) -> CmdResult {
+    if samples == 0 {
+        return Err(Failure::input("--samples: must be at least 1"));
+    }
+    let robot = load_robot(config)?;
+    let (mode, grid, _, tol) = resolve(&robot, eval_args)?;
+    let eval = Evaluator::new(&robot, mode, &grid, tol);
+    let total = robot.arrangements().count();
+    let n_arr = samples.div_ceil(grid.len()).max(1);
+    let mut rng = Rng::new(seed);
+    let mut batches = Vec::with_capacity(n_arr);
+    for _ in 0..n_arr {
+        let id = rng.next_u64() % total;
+        let arr = robot.arrangement(id).map_err(Failure::runtime)?;
+        let mut p = eval.template();
+        let mut problems = Vec::with_capacity(grid.len());
+        for i in 0..grid.len() {
+            if eval.fill(&mut p, &arr, i) {
+                problems.push(p);
+            }
+        }
+        batches.push(Batch { problems });
+    }
+    let n_tests: usize = batches.iter().map(|b| b.problems.len()).sum();
+    if !json {
+        eprintln!(
+            "bench feasibility: {n_tests} tests ({n_arr} random arrangements × {} grid points, grid order), mode {mode}, tol {tol} N",
+            grid.len()
+        );
+    }
+    // The reference margins, for agreement.
+    let mut reference = by_name("reference").map_err(Failure::runtime)?;
+    let mut ref_margin: Vec<Vec<f64>> = Vec::with_capacity(n_arr);
+    for b in &batches {
+        let mut v = Vec::with_capacity(b.problems.len());
+        for p in &b.problems {
+            v.push(reference.margin(p).map_err(|e| Failure::runtime(format!("reference: {e}")))?);
+        }
+        ref_margin.push(v);
+    }
+    let mut results = Vec::new();
+    let mut ref_ns = None;
+    // Reference first so that speedups can be computed.
+    let mut infos: Vec<_> = registry().iter().collect();
+    infos.sort_by_key(|i| i.name != "reference");
+    for info in infos {
+        let mut algo = (info.make)();
+        let mut per_batch = Vec::with_capacity(n_arr);
+        let (mut agree, mut disagree, mut boundary) = (0u64, 0u64, 0u64);
+        let s0 = algo.stats();
+        for (b, refm) in batches.iter().zip(&ref_margin) {
+            algo.reset();
+            let mut out = Vec::with_capacity(b.problems.len());
+            let t0 = Instant::now();
+            for p in &b.problems {
+                let c = algo
+                    .counts(std::hint::black_box(p), tol)
+                    .map_err(|e| Failure::runtime(format!("{}: {e}", info.name)))?;
+                out.push(c);
+            }
+            let dt = t0.elapsed().as_secs_f64();
+            if !b.problems.is_empty() {
+                per_batch.push(dt * 1e9 / b.problems.len() as f64);
+            }
+            for (c, &m) in out.iter().zip(refm) {
+                if m.abs() < tol {
+                    boundary += 1;
+                } else if *c == (m > 0.0) {
+                    agree += 1;
+                } else {
+                    disagree += 1;
+                }
+            }
+        }
+        let ns = median(&mut per_batch);
+        if info.name == "reference" {
+            ref_ns = Some(ns);
+        }
+        let s1 = algo.stats();
+        let tests = (s1.tests - s0.tests).max(1) as f64;
+        results.push(serde_json::json!({
+            "name": info.name,
+            "description": info.description,
+            "ns_per_test": ns,
+            "tests_per_second_per_core": if ns > 0.0 { 1e9 / ns } else { 0.0 },
+            "agree": agree,
+            "disagree": disagree,
+            "boundary": boundary,
+            "speedup_vs_reference": ref_ns.map(|r| if ns > 0.0 { r / ns } else { 0.0 }),
+            "feasible_hit_rate": (s1.feasible_hits - s0.feasible_hits) as f64 / tests,
+            "infeasible_hit_rate": (s1.infeasible_hits - s0.infeasible_hits) as f64 / tests,
+            "fallbacks": s1.fallbacks - s0.fallbacks,
+        }));
+    }
+    let disagreements: u64 = results.iter().map(|r| r["disagree"].as_u64().unwrap_or(0)).sum();
+    if json {
+        let v = serde_json::json!({
+            "samples": n_tests,
+            "mode": mode,
+            "boundary_tolerance": tol,
+            "algorithms": results,
+        });
+        println!("{}", serde_json::to_string(&v).expect("json"));
+    } else {
+        println!(
+            "{:<16} {:>12} {:>14} {:>9} {:>9} {:>9} {:>10} {:>9} {:>9}",
+            "algorithm", "ns/test", "tests/s/core", "agree", "disagree", "boundary", "speedup", "feas.hit", "inf.hit"
+        );
+        for r in &results {
+            println!(
+                "{:<16} {:>12.1} {:>14.3e} {:>9} {:>9} {:>9} {:>9.1}× {:>8.1}% {:>8.1}%",
+                r["name"].as_str().unwrap_or(""),
+                r["ns_per_test"].as_f64().unwrap_or(0.0),
+                r["tests_per_second_per_core"].as_f64().unwrap_or(0.0),
+                r["agree"],
+                r["disagree"],
+                r["boundary"],
+                r["speedup_vs_reference"].as_f64().unwrap_or(0.0),
+                100.0 * r["feasible_hit_rate"].as_f64().unwrap_or(0.0),
+                100.0 * r["infeasible_hit_rate"].as_f64().unwrap_or(0.0),
+            );
+        }
+    }
+    if disagreements > 0 {
+        return Err(Failure::runtime(format!(
+            "{disagreements} disagreements with the reference outside the boundary tolerance"
+        )));
+    }
+    Ok(())
+}
+
+fn agreement(cases: usize, seed: u64, json: bool) -> CmdResult {
+    let _ = (cases, seed, json);
+    Err(Failure::runtime("not built yet"))
+}

@@ -1,0 +1,409 @@
+//! The commands other than `bench`.
+
+use crate::{CmdResult, ConfigArgs, EvalArgs, Failure};
+use cablespace_feasibility::{DEFAULT_ALGORITHM, by_name};
+use cablespace_model::{Grid, Mode, Override, PRESETS, Robot, parse_divisions, preset_text};
+use cablespace_output::atomic::write_atomic;
+use cablespace_output::csv::fmt_f64;
+use cablespace_search::files::{self, FilesError, ResultsContext, RunKey};
+use cablespace_search::{Evaluator, SearchOptions, SearchState, Shard};
+use clap::Args;
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+
+/// `cablespace search` arguments.
+#[derive(Debug, Args)]
+pub struct SearchArgs {
+    #[command(flatten)]
+    pub config: ConfigArgs,
+    #[command(flatten)]
+    pub eval: EvalArgs,
+    /// Keep the K best arrangements only (exact: the same rows as the head of the full
+    /// ranking); arrangements that can no longer enter the top K stop early.
+    #[arg(long, value_name = "K")]
+    pub top: Option<String>,
+    /// Results directory.
+    #[arg(long, short = 'o', value_name = "DIR", default_value = "results")]
+    pub out: PathBuf,
+    /// Worker threads (default: all cores). Results do not depend on it.
+    #[arg(long, value_name = "N")]
+    pub threads: Option<String>,
+    /// Evaluate a deterministic 1/N of the arrangements (I from 0 to N−1); combine the N
+    /// directories with `cablespace merge`.
+    #[arg(long, value_name = "I/N")]
+    pub shard: Option<String>,
+    /// Continue the interrupted search whose checkpoint is in DIR (same inputs required).
+    #[arg(long)]
+    pub resume: bool,
+    /// No progress bar.
+    #[arg(long, short = 'q')]
+    pub quiet: bool,
+    /// Seconds between checkpoints.
+    #[arg(long, value_name = "S", default_value_t = 10.0)]
+    pub checkpoint_every: f64,
+    /// Also write a Foxglove scene per arrangement of the top K (at log time = rank, s).
+    #[arg(long, value_name = "FILE")]
+    pub mcap: Option<PathBuf>,
+}
+
+pub(crate) fn load_robot(args: &ConfigArgs) -> Result<Robot, Failure> {
+    let overrides: Vec<Override> = args
+        .set
+        .iter()
+        .map(|s| s.parse::<Override>())
+        .collect::<Result<_, _>>()
+        .map_err(Failure::input)?;
+    match &args.config {
+        Some(path) => {
+            let text = std::fs::read_to_string(path).map_err(|e| {
+                Failure::input(format!("--config {}: cannot read: {e}", path.display()))
+            })?;
+            Robot::from_toml_with(&text, &overrides)
+                .map_err(|e| Failure::input(e.with_origin(path.display().to_string())))
+        }
+        None => {
+            let text = preset_text(cablespace_model::DEFAULT_PRESET).expect("built-in");
+            Robot::from_toml_with(text, &overrides)
+                .map_err(|e| Failure::input(e.with_origin("built-in ls2n-psw")))
+        }
+    }
+}
+
+/// Mode, grid, algorithm name, tolerance from the flags and the config.
+pub(crate) fn resolve(robot: &Robot, e: &EvalArgs) -> Result<(Mode, Grid, String, f64), Failure> {
+    let mode = match &e.mode {
+        Some(m) => m
+            .parse::<Mode>()
+            .map_err(|m| Failure::input(format!("--mode: {m}")))?,
+        None => robot.workspace.mode,
+    };
+    let mut grid = robot.workspace.grid.clone();
+    if let Some(d) = &e.divisions {
+        let div = parse_divisions(d).map_err(|m| Failure::input(format!("--divisions: {m}")))?;
+        grid = Grid::new(grid.min, grid.max, div)
+            .map_err(|m| Failure::input(format!("--divisions: {m}")))?;
+    }
+    let algorithm = e.algorithm.clone().unwrap_or_else(|| DEFAULT_ALGORITHM.to_string());
+    by_name(&algorithm).map_err(|err| Failure::input(format!("--algorithm: {err}")))?;
+    if !(e.tol.is_finite() && e.tol >= 0.0) {
+        return Err(Failure::input(format!("--tol: must be a finite number ≥ 0, got {}", e.tol)));
+    }
+    Ok((mode, grid, algorithm, e.tol))
+}
+
+pub(crate) fn parse_id(robot: &Robot, s: &str) -> Result<u64, Failure> {
+    let n = robot.arrangements().count();
+    let id: u64 = s.trim().parse().map_err(|_| {
+        Failure::input(format!("ID `{s}` is not a non-negative integer (0 ≤ ID < {n})"))
+    })?;
+    if id >= n {
+        return Err(Failure::input(format!(
+            "ID {id} out of range: this robot has {n} arrangements (0 ≤ ID ≤ {})",
+            n - 1
+        )));
+    }
+    Ok(id)
+}
+
+fn positive_usize(flag: &str, s: &str) -> Result<usize, Failure> {
+    match s.trim().parse::<usize>() {
+        Ok(0) | Err(_) => Err(Failure::input(format!(
+            "{flag}: `{s}` is not a positive integer"
+        ))),
+        Ok(k) => Ok(k),
+    }
+}
+
+pub fn preset(name: Option<&str>) -> CmdResult {
+    match name {
+        None => {
+            println!("Built-in robots (print one with `cablespace preset NAME`):");
+            for (n, d, _) in PRESETS {
+                println!("  {n:<18} {d}");
+            }
+            Ok(())
+        }
+        Some(n) => {
+            let text = preset_text(n).map_err(|e| Failure::input(e.message))?;
+            print!("{text}");
+            Ok(())
+        }
+    }
+}
+
+pub fn count(args: &ConfigArgs) -> CmdResult {
+    let robot = load_robot(args)?;
+    let a = robot.arrangements();
+    let n_loop = robot.anchors.len() - robot.anchors.iter().filter(|x| x.role == cablespace_model::Role::Single).count();
+    println!("robot: {}", robot.name);
+    println!("exits N_e: {}", robot.exits.len());
+    println!(
+        "anchor candidates N_a: {} ({} single candidates, {} loop anchors)",
+        robot.anchors.len(),
+        robot.single_candidates.len(),
+        n_loop
+    );
+    println!(
+        "cables n_c: {} ({} loops × 2 strands + {} singles)",
+        robot.cable_count(),
+        robot.loops.len(),
+        robot.singles
+    );
+    println!(
+        "N_CL = C({ne}, {nc}) · C({na}, {ns}) · {nc}! = {} · {} · {} ",
+        cablespace_model::arrangement::binomial(a.exits as u64, a.cables as u64),
+        a.subsets,
+        (1..=a.cables as u64).product::<u64>(),
+        ne = a.exits,
+        nc = a.cables,
+        na = a.candidates,
+        ns = a.singles
+    );
+    println!("{}", a.count());
+    Ok(())
+}
+
+pub fn arrangement(id: &str, args: &ConfigArgs, json: bool) -> CmdResult {
+    let robot = load_robot(args)?;
+    let id = parse_id(&robot, id)?;
+    let arr = robot.arrangement(id).map_err(Failure::input)?;
+    let names = robot.cable_names();
+    if json {
+        let cables: Vec<_> = names
+            .iter()
+            .zip(arr.anchors.iter().zip(&arr.exits))
+            .map(|(n, (&a, &e))| {
+                serde_json::json!({"cable": n, "anchor": robot.anchors[a].name, "exit": robot.exits[e].name})
+            })
+            .collect();
+        let v = serde_json::json!({
+            "id": id,
+            "single_subset": arr.subset,
+            "exit_sequence": arr.sequence,
+            "singles": arr.anchors[2 * robot.loops.len()..].iter().map(|&k| robot.anchors[k].name.clone()).collect::<Vec<_>>(),
+            "cables": cables,
+        });
+        println!("{}", serde_json::to_string_pretty(&v).expect("json"));
+    } else {
+        println!(
+            "arrangement {id} (single subset s = {}, exit sequence q = {})",
+            arr.subset, arr.sequence
+        );
+        println!("cable  anchor  exit");
+        for (n, (&a, &e)) in names.iter().zip(arr.anchors.iter().zip(&arr.exits)) {
+            println!("{n:<6} {:<7} {}", robot.anchors[a].name, robot.exits[e].name);
+        }
+    }
+    Ok(())
+}
+
+pub fn workspace(
+    id: &str,
+    args: &ConfigArgs,
+    eval_args: &EvalArgs,
+    format: &str,
+    out: Option<&Path>,
+    mcap: Option<&Path>,
+) -> CmdResult {
+    let robot = load_robot(args)?;
+    let id = parse_id(&robot, id)?;
+    let (mode, grid, algorithm, tol) = resolve(&robot, eval_args)?;
+    let eval = Evaluator::new(&robot, mode, &grid, tol);
+    let arr = robot.arrangement(id).map_err(Failure::input)?;
+    let mut algo = by_name(&algorithm).map_err(Failure::input)?;
+    let ws = cablespace_search::workspace(&eval, &arr, algo.as_mut())
+        .map_err(|e| Failure::runtime(format!("arrangement {id}: {e}")))?;
+    let text = match format {
+        "json" => {
+            let rows: Vec<_> = ws
+                .points
+                .iter()
+                .zip(&ws.feasible)
+                .zip(&ws.margin)
+                .map(|((p, f), m)| {
+                    serde_json::json!({"x": p[0], "y": p[1], "z": p[2], "feasible": f,
+                        "margin": if m.is_finite() { serde_json::json!(m) } else { serde_json::Value::Null }})
+                })
+                .collect();
+            let v = serde_json::json!({
+                "id": id, "mode": mode, "algorithm": algorithm, "boundary_tolerance": tol,
+                "divisions": grid.divisions, "n_feasible": ws.n_feasible(), "ratio": ws.ratio(),
+                "margin_null_means": "-inf: the equalities have no solution (zero-length cable or wrench outside the range of W_TP)",
+                "points": rows,
+            });
+            serde_json::to_string_pretty(&v).expect("json") + "\n"
+        }
+        _ => {
+            let mut s = String::with_capacity(ws.points.len() * 48);
+            s.push_str(cablespace_output::csv::WORKSPACE_HEADER);
+            s.push('\n');
+            for ((p, f), m) in ws.points.iter().zip(&ws.feasible).zip(&ws.margin) {
+                for c in p {
+                    s.push_str(&fmt_f64(*c).expect("finite"));
+                    s.push(',');
+                }
+                s.push_str(if *f { "1," } else { "0," });
+                s.push_str(&fmt_f64(*m).map_err(|_| Failure::runtime("NaN margin"))?);
+                s.push('\n');
+            }
+            s
+        }
+    };
+    match out {
+        Some(path) => write_atomic(path, text.as_bytes()).map_err(|e| Failure::input(format!("--out: {e}")))?,
+        None => {
+            let mut so = std::io::stdout().lock();
+            if let Err(e) = so.write_all(text.as_bytes()) {
+                if e.kind() != std::io::ErrorKind::BrokenPipe {
+                    return Err(Failure::runtime(format!("stdout: {e}")));
+                }
+            }
+        }
+    }
+    if let Some(path) = mcap {
+        crate::mcap_out::write_workspace_scene(path, &robot, &arr, &ws, 1, id)?;
+    }
+    eprintln!(
+        "arrangement {id}, mode {mode}, {} points: N_S = {}, R_S = {:.4} ({} boundary points, |s*| < {tol} N)",
+        ws.points.len(),
+        ws.n_feasible(),
+        ws.ratio(),
+        ws.n_boundary(tol)
+    );
+    Ok(())
+}
+
+fn files_err(e: FilesError) -> Failure {
+    match e {
+        FilesError::Output(o) => Failure::runtime(o),
+        other => Failure::input(other),
+    }
+}
+
+pub fn search(a: &SearchArgs) -> CmdResult {
+    let robot = load_robot(&a.config)?;
+    let (mode, grid, algorithm, tol) = resolve(&robot, &a.eval)?;
+    let top = a.top.as_deref().map(|s| positive_usize("--top", s)).transpose()?;
+    let threads = a.threads.as_deref().map(|s| positive_usize("--threads", s)).transpose()?;
+    let shard: Shard = match &a.shard {
+        Some(s) => s.parse().map_err(|m| Failure::input(format!("--shard: {m}")))?,
+        None => Shard::default(),
+    };
+    if !(a.checkpoint_every.is_finite() && a.checkpoint_every > 0.0) {
+        return Err(Failure::input("--checkpoint-every: must be a positive number of seconds"));
+    }
+    let eval = Evaluator::new(&robot, mode, &grid, tol);
+    let key = RunKey::new(&eval, &algorithm, top);
+    let hash = key.hash();
+    let resumed = files::prepare_dir(&a.out, &hash, shard, a.resume).map_err(files_err)?;
+    if a.resume && resumed.is_none() {
+        eprintln!("{}: this search is already complete; nothing to resume", a.out.display());
+        return Ok(());
+    }
+    let total = robot.arrangements().count();
+    let state = resumed.unwrap_or_else(|| SearchState::new(total, shard));
+    let cancel = Arc::new(AtomicBool::new(false));
+    {
+        let c = cancel.clone();
+        // A second Ctrl-C while the checkpoint is written is ignored: the write is short.
+        let _ = ctrlc::set_handler(move || c.store(true, Ordering::SeqCst));
+    }
+    let bar = if a.quiet {
+        ProgressBar::hidden()
+    } else {
+        let b = ProgressBar::with_draw_target(Some(state.len()), ProgressDrawTarget::stderr_with_hz(4));
+        b.set_style(
+            ProgressStyle::with_template(
+                "{spinner} [{elapsed_precise}] {bar:32} {pos}/{len} arrangements · {msg} · ETA {eta}",
+            )
+            .expect("template")
+            .progress_chars("=> "),
+        );
+        b
+    };
+    if !a.quiet {
+        eprintln!(
+            "search: {} arrangements{} × {} points, mode {mode}, algorithm {algorithm}{}{}",
+            state.len(),
+            if shard.count > 1 { format!(" (shard {shard} of {total})") } else { String::new() },
+            grid.len(),
+            top.map_or(String::new(), |k| format!(", top {k}")),
+            if state.completed() > 0 { format!(", resuming at {}", state.completed()) } else { String::new() }
+        );
+    }
+    let opts = SearchOptions {
+        algorithm: algorithm.clone(),
+        top,
+        threads,
+        checkpoint_every: Duration::from_secs_f64(a.checkpoint_every),
+    };
+    let ckpt_path = a.out.join(files::CHECKPOINT);
+    let mut ckpt_error: Option<FilesError> = None;
+    let mut on_progress = |p: cablespace_search::Progress| {
+        bar.set_position(p.done);
+        if p.elapsed > 0.0 {
+            bar.set_message(format!("{:.0}/s", p.done_this_run as f64 / p.elapsed));
+        }
+        true
+    };
+    let mut on_checkpoint = |s: &SearchState| {
+        if !s.is_complete() {
+            if let Err(e) = files::write_checkpoint(&ckpt_path, &hash, s) {
+                ckpt_error.get_or_insert(e);
+            }
+        }
+    };
+    let run = cablespace_search::run(
+        &eval,
+        &opts,
+        state,
+        cablespace_search::Hooks {
+            cancel: &cancel,
+            progress: &mut on_progress,
+            checkpoint: &mut on_checkpoint,
+        },
+    )
+    .map_err(|e| match e {
+        cablespace_search::search::SearchError::Options(m) => Failure::input(m),
+        other => Failure::runtime(other),
+    })?;
+    bar.finish_and_clear();
+    if let Some(e) = ckpt_error {
+        return Err(Failure::runtime(format!("checkpoint: {e}")));
+    }
+    if run.cancelled {
+        eprintln!(
+            "interrupted: {} of {} arrangements done; checkpoint in {}. Continue with the same command and --resume.",
+            run.state.completed(),
+            run.state.len(),
+            ckpt_path.display()
+        );
+        return Err(Failure { code: 130, message: String::new() });
+    }
+    let ctx = ResultsContext { eval: &eval, key: &key, shard, run: &run };
+    let summary = files::write_results(&a.out, &ctx).map_err(files_err)?;
+    if let Some(path) = &a.mcap {
+        let ranked = cablespace_search::ranking(&run.state, top.or(Some(crate::mcap_out::DEFAULT_MCAP_TOP)));
+        crate::mcap_out::write_search_scenes(path, &eval, &algorithm, &ranked)?;
+    }
+    let tps = summary["tests_per_second"].as_f64().unwrap_or(0.0);
+    eprintln!(
+        "done in {:.1} s ({:.3e} tests/s, {} threads); {} — results in {}",
+        run.wall,
+        tps,
+        run.threads,
+        files::final_line(&summary),
+        a.out.display()
+    );
+    Ok(())
+}
+
+pub fn merge(out: &Path, dirs: &[PathBuf]) -> CmdResult {
+    let summary = files::merge(out, dirs).map_err(files_err)?;
+    eprintln!("merged {} shards into {}: {}", dirs.len(), out.display(), files::final_line(&summary));
+    Ok(())
+}

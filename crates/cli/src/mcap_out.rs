@@ -1,0 +1,121 @@
+//! Foxglove scenes (MCAP) of arrangements and their workspaces.
+
+use crate::Failure;
+use cablespace_feasibility::by_name;
+use cablespace_model::{Arrangement, Robot, Role};
+use cablespace_output::mcap::{Anchor, Cable, GridPoint, Scene, SceneWriter};
+use cablespace_search::files::ranking_rows;
+use cablespace_search::{Evaluator, Workspace};
+use nalgebra::{Rotation3, UnitQuaternion, Vector3};
+use std::path::Path;
+
+/// Scenes written by `search --mcap` without `--top`.
+pub const DEFAULT_MCAP_TOP: usize = 100;
+
+/// The scene of `arr` with workspace `ws`: cables drawn at the feasible point nearest the
+/// grid centre (the centre itself when no point is feasible).
+pub fn scene(robot: &Robot, arr: &Arrangement, ws: &Workspace, label: String) -> Scene {
+    let lo = Vector3::from(ws.points[0]);
+    let hi = Vector3::from(*ws.points.last().expect("grid has points"));
+    let centre = (lo + hi) * 0.5;
+    let pick = (0..ws.points.len())
+        .filter(|&i| ws.feasible[i])
+        .min_by(|&a, &b| {
+            let da = (Vector3::from(ws.points[a]) - centre).norm_squared();
+            let db = (Vector3::from(ws.points[b]) - centre).norm_squared();
+            da.total_cmp(&db).then(a.cmp(&b))
+        });
+    let p = pick.map_or(centre, |i| Vector3::from(ws.points[i]));
+    let q = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(robot.rotation));
+    let names = robot.cable_names();
+    Scene {
+        frame_min: robot.frame_min.into(),
+        frame_max: robot.frame_max.into(),
+        exits: robot.exits.iter().map(|e| (e.name.clone(), e.position.into())).collect(),
+        plate_position: p.into(),
+        plate_orientation: [q.i, q.j, q.k, q.w],
+        anchors: robot
+            .anchors
+            .iter()
+            .enumerate()
+            .map(|(k, a)| Anchor {
+                name: a.name.clone(),
+                position_f1: a.position.into(),
+                role: match a.role {
+                    Role::Single => "single".into(),
+                    Role::Loop => "loop".into(),
+                },
+                used: arr.anchors.contains(&k),
+            })
+            .collect(),
+        cables: names
+            .iter()
+            .zip(arr.anchors.iter().zip(&arr.exits))
+            .map(|(n, (&a, &e))| Cable {
+                name: n.clone(),
+                exit_name: robot.exits[e].name.clone(),
+                anchor_name: robot.anchors[a].name.clone(),
+                exit_world: robot.exits[e].position.into(),
+                anchor_world: robot.anchor_world(a, &p).into(),
+            })
+            .collect(),
+        grid: ws
+            .points
+            .iter()
+            .zip(&ws.feasible)
+            .zip(&ws.margin)
+            .map(|((p, f), m)| GridPoint {
+                position: *p,
+                feasible: *f,
+                margin: if m.is_finite() { *m } else { -1e300 },
+            })
+            .collect(),
+        label,
+    }
+}
+
+/// `workspace --mcap`: one scene at log time `rank` seconds.
+pub fn write_workspace_scene(
+    path: &Path,
+    robot: &Robot,
+    arr: &Arrangement,
+    ws: &Workspace,
+    rank: u64,
+    id: u64,
+) -> Result<(), Failure> {
+    let mut w = SceneWriter::create(path).map_err(|e| Failure::input(format!("--mcap: {e}")))?;
+    let label = format!("id {id} · N_S {} · R_S {:.4}", ws.n_feasible(), ws.ratio());
+    w.write_scene(&scene(robot, arr, ws, label), rank * 1_000_000_000)
+        .map_err(|e| Failure::runtime(format!("--mcap: {e}")))?;
+    w.finish().map_err(|e| Failure::runtime(format!("--mcap: {e}")))
+}
+
+/// `search --mcap`: one scene per ranked arrangement at log time = rank (s), and the ranking
+/// rows on `/ranking`.
+pub fn write_search_scenes(
+    path: &Path,
+    eval: &Evaluator,
+    algorithm: &str,
+    ranked: &[(u64, u32)],
+) -> Result<(), Failure> {
+    let robot = eval.robot();
+    let rows = ranking_rows(robot, ranked, eval.grid().len());
+    let mut w = SceneWriter::create(path).map_err(|e| Failure::input(format!("--mcap: {e}")))?;
+    let mut algo = by_name(algorithm).map_err(Failure::input)?;
+    for row in &rows {
+        let arr = robot.arrangement(row.id).map_err(Failure::runtime)?;
+        let ws = cablespace_search::workspace(eval, &arr, algo.as_mut())
+            .map_err(|e| Failure::runtime(format!("arrangement {}: {e}", row.id)))?;
+        let t = row.rank * 1_000_000_000;
+        let label = format!(
+            "rank {} · id {} · N_S {} · R_S {:.4}",
+            row.rank, row.id, row.n_feasible, row.ratio
+        );
+        w.write_scene(&scene(robot, &arr, &ws, label), t)
+            .map_err(|e| Failure::runtime(format!("--mcap: {e}")))?;
+        let v = serde_json::to_value(row).expect("json");
+        w.write_json("/ranking", &v, t)
+            .map_err(|e| Failure::runtime(format!("--mcap: {e}")))?;
+    }
+    w.finish().map_err(|e| Failure::runtime(format!("--mcap: {e}")))
+}

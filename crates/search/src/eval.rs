@@ -1,0 +1,192 @@
+//! From a robot, an arrangement and a grid point to a feasibility [`Problem`].
+//!
+//! Every cable of every arrangement joins one of n_e exits to one of n_a anchors, so at a
+//! grid point there are only n_e·n_a distinct W_TP columns (120 for the default robot).
+//! [`Evaluator`] tabulates them once per grid point and shares them across all arrangements:
+//! building W_TP for an arrangement is then a gather of n_c columns.
+
+use cablespace_feasibility::{Band, Feasibility, FeasibilityError, MAX_CABLES, Problem};
+use cablespace_model::{Arrangement, Grid, Mode, Robot};
+use nalgebra::{SMatrix, Vector3, Vector6};
+use std::sync::atomic::{AtomicU32, Ordering};
+
+/// Largest column table kept in memory (bytes); bigger grids compute columns on the fly.
+pub const MAX_TABLE_BYTES: usize = 192 << 20;
+
+/// Tabulated W_TP columns and the fixed parts of the problem, for one robot, mode and grid.
+#[derive(Debug, Clone)]
+pub struct Evaluator {
+    robot: Robot,
+    mode: Mode,
+    grid: Grid,
+    tol: f64,
+    n_exits: usize,
+    n_anchors: usize,
+    /// `(point · n_e + exit) · n_a + anchor` → column; `None` for a zero-length cable.
+    table: Option<Vec<Option<Vector6<f64>>>>,
+    template: Problem,
+}
+
+/// The result of one arrangement over the grid.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Evaluation {
+    /// N_S, feasible points (those that count: s* > −tol).
+    pub n_feasible: u32,
+    /// Grid points tested before the evaluation ended (all of them unless pruned).
+    pub tested: u32,
+    /// Whether the evaluation stopped early because the arrangement cannot enter the top K.
+    pub pruned: bool,
+}
+
+impl Evaluator {
+    /// Tabulates the columns for `robot` on `grid` in `mode` with boundary tolerance `tol`.
+    pub fn new(robot: &Robot, mode: Mode, grid: &Grid, tol: f64) -> Evaluator {
+        let n_exits = robot.exits.len();
+        let n_anchors = robot.anchors.len();
+        let entries = grid.len() * n_exits * n_anchors;
+        let bytes = entries * std::mem::size_of::<Option<Vector6<f64>>>();
+        let table = (bytes <= MAX_TABLE_BYTES).then(|| {
+            let mut t = Vec::with_capacity(entries);
+            for p in grid.points() {
+                for e in 0..n_exits {
+                    for a in 0..n_anchors {
+                        t.push(robot.cable_column(e, a, &p));
+                    }
+                }
+            }
+            t
+        });
+        let n = robot.cable_count();
+        let band = match mode {
+            Mode::Platform => None,
+            Mode::Hybrid => {
+                let mut w_sw = SMatrix::<f64, 3, MAX_CABLES>::zeros();
+                for i in 0..n {
+                    w_sw.set_column(i, &robot.wrist_column(i));
+                }
+                Some(Band {
+                    w_sw,
+                    offset: robot.external_moment_f0(),
+                    mu: robot.wrist.moment_tolerance,
+                    r_d: robot.wrist.drum_radius,
+                })
+            }
+        };
+        let template = Problem {
+            n,
+            w_tp: SMatrix::zeros(),
+            wrench: -robot.gravity_wrench(),
+            t_min: robot.tension_min,
+            t_max: robot.tension_max,
+            band,
+        };
+        Evaluator {
+            robot: robot.clone(),
+            mode,
+            grid: grid.clone(),
+            tol,
+            n_exits,
+            n_anchors,
+            table,
+            template,
+        }
+    }
+
+    /// The robot.
+    pub fn robot(&self) -> &Robot {
+        &self.robot
+    }
+
+    /// The mode.
+    pub fn mode(&self) -> Mode {
+        self.mode
+    }
+
+    /// The grid.
+    pub fn grid(&self) -> &Grid {
+        &self.grid
+    }
+
+    /// The boundary tolerance on s* (N).
+    pub fn tol(&self) -> f64 {
+        self.tol
+    }
+
+    /// The problem with everything but W_TP filled in.
+    pub fn template(&self) -> Problem {
+        self.template
+    }
+
+    /// Writes W_TP of arrangement `arr` at grid point `point` into `p`. Returns `false` when a
+    /// cable has zero length there (the pose is infeasible, MODEL.md §3).
+    #[inline]
+    pub fn fill(&self, p: &mut Problem, arr: &Arrangement, point: usize) -> bool {
+        match &self.table {
+            Some(table) => {
+                let base = point * self.n_exits * self.n_anchors;
+                for (i, (&e, &a)) in arr.exits.iter().zip(&arr.anchors).enumerate() {
+                    match table[base + e * self.n_anchors + a] {
+                        Some(c) => p.w_tp.set_column(i, &c),
+                        None => return false,
+                    }
+                }
+                true
+            }
+            None => {
+                let x = self.grid.point(point);
+                self.fill_at(p, arr, &x)
+            }
+        }
+    }
+
+    /// Writes W_TP of arrangement `arr` with the plate at `x` into `p` (any point, not only
+    /// grid points). Returns `false` for a zero-length cable.
+    pub fn fill_at(&self, p: &mut Problem, arr: &Arrangement, x: &Vector3<f64>) -> bool {
+        for (i, (&e, &a)) in arr.exits.iter().zip(&arr.anchors).enumerate() {
+            match self.robot.cable_column(e, a, x) {
+                Some(c) => p.w_tp.set_column(i, &c),
+                None => return false,
+            }
+        }
+        true
+    }
+
+    /// N_S of one arrangement with algorithm `algo`, in grid order (so that certificates
+    /// carry from point to point). With `threshold`, stops as soon as the arrangement can
+    /// no longer reach `threshold` feasible points (sound pruning for an exact top K).
+    pub fn evaluate(
+        &self,
+        arr: &Arrangement,
+        algo: &mut dyn Feasibility,
+        threshold: Option<&AtomicU32>,
+    ) -> Result<Evaluation, FeasibilityError> {
+        algo.reset();
+        let total = self.grid.len() as u32;
+        let mut p = self.template;
+        let mut n_feasible = 0u32;
+        for point in 0..self.grid.len() {
+            if self.fill(&mut p, arr, point) && algo.counts(&p, self.tol)? {
+                n_feasible += 1;
+            }
+            if let Some(th) = threshold {
+                // Check every 64 points: the remaining points cannot lift N_S to the
+                // threshold.
+                if point % 64 == 63 {
+                    let remaining = total - point as u32 - 1;
+                    if n_feasible + remaining < th.load(Ordering::Relaxed) {
+                        return Ok(Evaluation {
+                            n_feasible,
+                            tested: point as u32 + 1,
+                            pruned: true,
+                        });
+                    }
+                }
+            }
+        }
+        Ok(Evaluation {
+            n_feasible,
+            tested: total,
+            pruned: false,
+        })
+    }
+}

@@ -1,0 +1,436 @@
+//! The parallel search over all arrangements (rayon), with exact top-K pruning, shards,
+//! cancellation and checkpoints.
+//!
+//! Work is cut into chunks of [`CHUNK`] consecutive ids; rayon hands chunks to threads one at
+//! a time, so both cores stay busy to the end. Each arrangement is evaluated from a fresh
+//! algorithm state ([`Feasibility::reset`]), so its N_S never depends on which thread ran
+//! it: the ranking is the same for any thread count.
+
+use crate::eval::{Evaluation, Evaluator};
+use cablespace_feasibility::{FeasibilityError, Stats, by_name};
+use rayon::prelude::*;
+use std::collections::BinaryHeap;
+use std::cmp::Reverse;
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, Ordering};
+use std::time::{Duration, Instant};
+
+/// Arrangements per work unit (and per checkpoint record).
+pub const CHUNK: u64 = 32;
+
+/// Marker of a pruned arrangement in [`SearchState::counts`].
+pub const PRUNED: u32 = u32::MAX;
+
+/// Marker of an arrangement not evaluated yet.
+pub const PENDING: u32 = u32::MAX - 1;
+
+/// A deterministic 1/N of the arrangements: chunks `c` with `c mod N = I`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct Shard {
+    /// I, 0-based.
+    pub index: u32,
+    /// N ≥ 1.
+    pub count: u32,
+}
+
+impl Default for Shard {
+    fn default() -> Self {
+        Shard { index: 0, count: 1 }
+    }
+}
+
+impl std::str::FromStr for Shard {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Shard, String> {
+        let bad = || format!("`{s}` is not a shard spec: expected I/N with 0 ≤ I < N, e.g. 0/4");
+        let (i, n) = s.split_once('/').ok_or_else(bad)?;
+        let index: u32 = i.trim().parse().map_err(|_| bad())?;
+        let count: u32 = n.trim().parse().map_err(|_| bad())?;
+        if count == 0 || index >= count {
+            return Err(bad());
+        }
+        Ok(Shard { index, count })
+    }
+}
+
+impl std::fmt::Display for Shard {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}/{}", self.index, self.count)
+    }
+}
+
+impl Shard {
+    /// The chunk indices of this shard among `total` arrangements.
+    pub fn chunks(&self, total: u64) -> Vec<u64> {
+        let n_chunks = total.div_ceil(CHUNK);
+        (self.index as u64..n_chunks)
+            .step_by(self.count as usize)
+            .collect()
+    }
+}
+
+/// The ids of chunk `c` among `total` arrangements.
+pub fn chunk_ids(c: u64, total: u64) -> std::ops::Range<u64> {
+    c * CHUNK..((c + 1) * CHUNK).min(total)
+}
+
+/// The progress of a search: completed chunks and N_S of every arrangement of the shard.
+/// This is what a checkpoint stores.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SearchState {
+    /// Total number of arrangements of the robot (N_CL).
+    pub total: u64,
+    /// The shard.
+    pub shard: Shard,
+    /// The shard's chunk indices.
+    pub chunks: Vec<u64>,
+    /// Whether each chunk is complete.
+    pub done: Vec<bool>,
+    /// N_S of each arrangement of the shard, chunk after chunk; [`PRUNED`] or [`PENDING`].
+    pub counts: Vec<u32>,
+    /// Work already spent (seconds), summed over interrupted runs.
+    pub elapsed: f64,
+    /// Feasibility tests already made.
+    pub tests: u64,
+}
+
+impl SearchState {
+    /// A fresh state.
+    pub fn new(total: u64, shard: Shard) -> SearchState {
+        let chunks = shard.chunks(total);
+        let n: u64 = chunks.iter().map(|&c| chunk_ids(c, total).count() as u64).sum();
+        SearchState {
+            total,
+            shard,
+            done: vec![false; chunks.len()],
+            chunks,
+            counts: vec![PENDING; n as usize],
+            elapsed: 0.0,
+            tests: 0,
+        }
+    }
+
+    /// Offsets of each chunk in `counts`.
+    fn offsets(&self) -> Vec<usize> {
+        let mut off = Vec::with_capacity(self.chunks.len() + 1);
+        let mut o = 0usize;
+        for &c in &self.chunks {
+            off.push(o);
+            o += chunk_ids(c, self.total).count();
+        }
+        off.push(o);
+        off
+    }
+
+    /// Arrangements of the shard.
+    pub fn len(&self) -> u64 {
+        self.counts.len() as u64
+    }
+
+    /// Whether the shard has no arrangement.
+    pub fn is_empty(&self) -> bool {
+        self.counts.is_empty()
+    }
+
+    /// Arrangements completed (evaluated or pruned).
+    pub fn completed(&self) -> u64 {
+        self.counts.iter().filter(|&&c| c != PENDING).count() as u64
+    }
+
+    /// Whether every chunk is complete.
+    pub fn is_complete(&self) -> bool {
+        self.done.iter().all(|&d| d)
+    }
+
+    /// (id, N_S) of every evaluated (not pruned) arrangement.
+    pub fn evaluated(&self) -> impl Iterator<Item = (u64, u32)> + '_ {
+        let total = self.total;
+        let mut k = 0usize;
+        self.chunks.iter().flat_map(move |&c| {
+            let ids = chunk_ids(c, total);
+            let start = k;
+            k += ids.clone().count();
+            ids.enumerate().map(move |(j, id)| (id, start + j))
+        })
+        .filter_map(|(id, idx)| {
+            let c = self.counts[idx];
+            (c != PRUNED && c != PENDING).then_some((id, c))
+        })
+    }
+}
+
+/// What the caller sets for a search.
+#[derive(Debug, Clone)]
+pub struct SearchOptions {
+    /// Feasibility algorithm name (see `cablespace_feasibility::registry`).
+    pub algorithm: String,
+    /// Keep only the K best (exact; enables pruning).
+    pub top: Option<usize>,
+    /// Worker threads (None: all cores).
+    pub threads: Option<usize>,
+    /// Seconds between checkpoints.
+    pub checkpoint_every: Duration,
+}
+
+/// A snapshot for progress reports.
+#[derive(Debug, Clone, Copy)]
+pub struct Progress {
+    /// Arrangements completed in this shard (including those of a resumed checkpoint).
+    pub done: u64,
+    /// Arrangements in this shard.
+    pub total: u64,
+    /// Completed in this run (for rates).
+    pub done_this_run: u64,
+    /// Seconds in this run.
+    pub elapsed: f64,
+}
+
+/// Callbacks, all called on the caller's thread.
+pub struct Hooks<'a> {
+    /// Set to stop the search (Ctrl-C); completed chunks are kept.
+    pub cancel: &'a AtomicBool,
+    /// Called about every 100 ms. Returning `false` cancels.
+    pub progress: &'a mut dyn FnMut(Progress) -> bool,
+    /// Called every `checkpoint_every` and at the end with the current state.
+    pub checkpoint: &'a mut dyn FnMut(&SearchState),
+}
+
+/// The outcome of [`run`].
+#[derive(Debug, Clone)]
+pub struct SearchRun {
+    /// The state (complete unless cancelled).
+    pub state: SearchState,
+    /// Whether the run was cancelled before completion.
+    pub cancelled: bool,
+    /// Wall time of this run (s).
+    pub wall: f64,
+    /// Feasibility tests of this run.
+    pub tests: u64,
+    /// Tests that pruning saved in this run.
+    pub tests_saved: u64,
+    /// Algorithm counters of this run.
+    pub stats: Stats,
+    /// Threads used.
+    pub threads: usize,
+}
+
+/// Errors of a search.
+#[derive(Debug, thiserror::Error)]
+pub enum SearchError {
+    /// The algorithm failed (not a verdict).
+    #[error("arrangement {id}: {source}")]
+    Feasibility {
+        /// The arrangement.
+        id: u64,
+        /// The failure.
+        source: FeasibilityError,
+    },
+    /// Bad options.
+    #[error("{0}")]
+    Options(String),
+}
+
+/// Top-K threshold: the K-th best N_S among completed arrangements.
+struct TopK {
+    k: usize,
+    heap: BinaryHeap<Reverse<u32>>,
+}
+
+impl TopK {
+    fn push(&mut self, c: u32) -> Option<u32> {
+        if self.heap.len() < self.k {
+            self.heap.push(Reverse(c));
+        } else if let Some(&Reverse(min)) = self.heap.peek() {
+            if c > min {
+                self.heap.pop();
+                self.heap.push(Reverse(c));
+            }
+        }
+        (self.heap.len() == self.k).then(|| self.heap.peek().map_or(0, |r| r.0))
+    }
+}
+
+/// Runs (or continues) the search of `state` with `eval`.
+pub fn run(
+    eval: &Evaluator,
+    opts: &SearchOptions,
+    mut state: SearchState,
+    hooks: Hooks<'_>,
+) -> Result<SearchRun, SearchError> {
+    // Refuse a bad algorithm name before spawning anything.
+    by_name(&opts.algorithm).map_err(|e| SearchError::Options(e.to_string()))?;
+    if opts.top == Some(0) {
+        return Err(SearchError::Options("--top must be at least 1".into()));
+    }
+    let threads = opts.threads.unwrap_or_else(|| {
+        std::thread::available_parallelism().map_or(1, |n| n.get())
+    });
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| SearchError::Options(format!("cannot start {threads} threads: {e}")))?;
+    let robot = eval.robot();
+    let total = state.total;
+    let offsets = state.offsets();
+    let points = eval.grid().len() as u64;
+
+    // Shared results: counts as atomics so a checkpoint can be taken at any moment.
+    let counts: Vec<AtomicU32> = state.counts.iter().map(|&c| AtomicU32::new(c)).collect();
+    let done: Vec<AtomicBool> = state.done.iter().map(|&d| AtomicBool::new(d)).collect();
+    let threshold = AtomicU32::new(0);
+    let topk = opts.top.map(|k| {
+        let mut t = TopK { k, heap: BinaryHeap::new() };
+        for &c in &state.counts {
+            if c != PRUNED && c != PENDING {
+                if let Some(th) = t.push(c) {
+                    threshold.store(th, Ordering::Relaxed);
+                }
+            }
+        }
+        Mutex::new(t)
+    });
+    let tests = AtomicU64::new(0);
+    let saved = AtomicU64::new(0);
+    let completed_run = AtomicU64::new(0);
+    let stats = Mutex::new(Stats::default());
+    let failure: Mutex<Option<SearchError>> = Mutex::new(None);
+    let stop = AtomicBool::new(false);
+    let finished = AtomicBool::new(false);
+    let pending: Vec<usize> = (0..state.chunks.len()).filter(|&i| !state.done[i]).collect();
+    let already = state.completed();
+    let start = Instant::now();
+    let earlier_elapsed = state.elapsed;
+    let earlier_tests = state.tests;
+
+    let snapshot = |st: &mut SearchState, elapsed: f64| {
+        for (i, d) in done.iter().enumerate() {
+            st.done[i] = d.load(Ordering::Acquire);
+        }
+        for (i, c) in counts.iter().enumerate() {
+            st.counts[i] = c.load(Ordering::Relaxed);
+        }
+        // Chunks not done are pending in a checkpoint, whatever their partial results.
+        for (i, &d) in st.done.clone().iter().enumerate() {
+            if !d {
+                for k in offsets[i]..offsets[i + 1] {
+                    st.counts[k] = PENDING;
+                }
+            }
+        }
+        st.elapsed = earlier_elapsed + elapsed;
+        st.tests = earlier_tests + tests.load(Ordering::Relaxed);
+    };
+
+    std::thread::scope(|scope| {
+        let worker = scope.spawn(|| {
+            pool.install(|| {
+                pending.par_iter().with_max_len(1).for_each_init(
+                    || by_name(&opts.algorithm).expect("checked above"),
+                    |algo, &ci| {
+                        if stop.load(Ordering::Relaxed) || hooks.cancel.load(Ordering::Relaxed) {
+                            return;
+                        }
+                        let c = state.chunks[ci];
+                        let s0 = algo.stats();
+                        let mut local_tests = 0u64;
+                        let mut local_saved = 0u64;
+                        for (j, id) in chunk_ids(c, total).enumerate() {
+                            if hooks.cancel.load(Ordering::Relaxed) || stop.load(Ordering::Relaxed) {
+                                return;
+                            }
+                            let arr = robot.arrangement(id).expect("id in range");
+                            let th = topk.as_ref().map(|_| &threshold);
+                            let ev: Evaluation = match eval.evaluate(&arr, algo.as_mut(), th) {
+                                Ok(ev) => ev,
+                                Err(source) => {
+                                    *failure.lock().unwrap() =
+                                        Some(SearchError::Feasibility { id, source });
+                                    stop.store(true, Ordering::Relaxed);
+                                    return;
+                                }
+                            };
+                            local_tests += ev.tested as u64;
+                            local_saved += points - ev.tested as u64;
+                            let value = if ev.pruned { PRUNED } else { ev.n_feasible };
+                            counts[offsets[ci] + j].store(value, Ordering::Relaxed);
+                            if !ev.pruned {
+                                if let Some(t) = &topk {
+                                    if let Some(th) = t.lock().unwrap().push(ev.n_feasible) {
+                                        threshold.fetch_max(th, Ordering::Relaxed);
+                                    }
+                                }
+                            }
+                        }
+                        done[ci].store(true, Ordering::Release);
+                        let n = chunk_ids(c, total).count() as u64;
+                        completed_run.fetch_add(n, Ordering::Relaxed);
+                        tests.fetch_add(local_tests, Ordering::Relaxed);
+                        saved.fetch_add(local_saved, Ordering::Relaxed);
+                        let s1 = algo.stats();
+                        let mut st = stats.lock().unwrap();
+                        st.tests += s1.tests - s0.tests;
+                        st.feasible_hits += s1.feasible_hits - s0.feasible_hits;
+                        st.infeasible_hits += s1.infeasible_hits - s0.infeasible_hits;
+                        st.full_solves += s1.full_solves - s0.full_solves;
+                        st.fallbacks += s1.fallbacks - s0.fallbacks;
+                    },
+                );
+            });
+            finished.store(true, Ordering::Release);
+        });
+        let mut last_checkpoint = Instant::now();
+        let mut scratch = state.clone();
+        while !finished.load(Ordering::Acquire) {
+            std::thread::sleep(Duration::from_millis(100));
+            let run_done = completed_run.load(Ordering::Relaxed);
+            let keep = (hooks.progress)(Progress {
+                done: already + run_done,
+                total: state.len(),
+                done_this_run: run_done,
+                elapsed: start.elapsed().as_secs_f64(),
+            });
+            if !keep {
+                hooks.cancel.store(true, Ordering::Relaxed);
+            }
+            if last_checkpoint.elapsed() >= opts.checkpoint_every && !finished.load(Ordering::Acquire) {
+                snapshot(&mut scratch, start.elapsed().as_secs_f64());
+                (hooks.checkpoint)(&scratch);
+                last_checkpoint = Instant::now();
+            }
+        }
+        worker.join().expect("search worker panicked");
+    });
+    if let Some(e) = failure.into_inner().unwrap() {
+        return Err(e);
+    }
+    let wall = start.elapsed().as_secs_f64();
+    snapshot(&mut state, wall);
+    let cancelled = !state.is_complete();
+    (hooks.progress)(Progress {
+        done: state.completed(),
+        total: state.len(),
+        done_this_run: completed_run.load(Ordering::Relaxed),
+        elapsed: wall,
+    });
+    (hooks.checkpoint)(&state);
+    Ok(SearchRun {
+        state,
+        cancelled,
+        wall,
+        tests: tests.load(Ordering::Relaxed),
+        tests_saved: saved.load(Ordering::Relaxed),
+        stats: stats.into_inner().unwrap(),
+        threads,
+    })
+}
+
+/// The ranking of a complete state: (id, N_S) sorted by N_S descending, then id ascending;
+/// the first K with `top`.
+pub fn ranking(state: &SearchState, top: Option<usize>) -> Vec<(u64, u32)> {
+    let mut rows: Vec<(u64, u32)> = state.evaluated().collect();
+    rows.sort_unstable_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
+    if let Some(k) = top {
+        rows.truncate(k);
+    }
+    rows
+}
