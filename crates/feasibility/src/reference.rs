@@ -43,6 +43,21 @@ pub(crate) struct RefSolution {
     pub cert: Option<Certificate>,
 }
 
+/// The settings of the first attempt, then of the retries.
+fn retry_settings(base: &DefaultSettings<f64>) -> [DefaultSettings<f64>; 3] {
+    let mut second = base.clone();
+    second.max_iter = 400;
+    second.equilibrate_max_iter = 50;
+    second.iterative_refinement_max_iter = 20;
+    second.iterative_refinement_reltol = 1e-15;
+    second.iterative_refinement_abstol = 1e-15;
+    let mut third = second.clone();
+    third.equilibrate_enable = false;
+    third.static_regularization_constant = 1e-10;
+    third.max_step_fraction = 0.9;
+    [base.clone(), second, third]
+}
+
 impl Reference {
     /// A new instance (verbose output off).
     pub fn new() -> Self {
@@ -130,14 +145,28 @@ impl Reference {
         );
         let pm = CscMatrix::<f64>::zeros((nv, nv));
         let cones: [SupportedConeT<f64>; 2] = [ZeroConeT(6), NonnegativeConeT(m - 6)];
-        let mut solver =
-            DefaultSolver::new(&pm, &self.q, &a, &self.b, &cones, self.settings.clone()).map_err(
+        // Clarabel sometimes stops at `AlmostSolved` (or runs out of progress) on deeply
+        // infeasible, badly scaled poses; retry with stronger settings before giving up.
+        // Only `Solved` and `PrimalInfeasible` are ever turned into a verdict.
+        let mut solver = None;
+        for settings in retry_settings(&self.settings) {
+            let mut s = DefaultSolver::new(&pm, &self.q, &a, &self.b, &cones, settings).map_err(
                 |e| FeasibilityError::Solver {
                     solver: NAME,
                     status: format!("setup error: {e}"),
                 },
             )?;
-        solver.solve();
+            s.solve();
+            let done = matches!(
+                s.solution.status,
+                SolverStatus::Solved | SolverStatus::PrimalInfeasible
+            );
+            solver = Some(s);
+            if done {
+                break;
+            }
+        }
+        let solver = solver.expect("at least one attempt");
         let sol = &solver.solution;
         match sol.status {
             SolverStatus::Solved => {
