@@ -1,1 +1,40 @@
-//! tests
+//! End-to-end tests of the `cablespace` binary and the engine behind it.
+
+mod cli;
+mod search;
+mod workspace;
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+/// Runs the binary with `args`.
+pub fn cablespace(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_cablespace"))
+        .args(args)
+        .output()
+        .expect("binary runs")
+}
+
+/// Stdout as text.
+pub fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+/// Stderr as text.
+pub fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// Reads a file to a string.
+pub fn read(p: impl AsRef<Path>) -> String {
+    std::fs::read_to_string(p.as_ref()).unwrap_or_else(|e| panic!("{}: {e}", p.as_ref().display()))
+}
+
+/// The small search used by the tests: the paper's reduced candidates (120,960
+/// arrangements) on a 2×2×2 grid.
+pub const SMALL: &[&str] = &[
+    "--set",
+    "cables.single_candidates=[\"R1\",\"R6\",\"R11\"]",
+    "--divisions",
+    "1",
+];

@@ -1,0 +1,125 @@
+//! The commands, their output and their errors (exit code 2, a message naming the flag or key).
+
+use crate::{cablespace, read, stderr, stdout};
+
+fn assert_input_error(args: &[&str], needle: &str) {
+    let o = cablespace(args);
+    assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+    let e = stderr(&o);
+    assert!(e.contains(needle), "{args:?}: expected `{needle}` in: {e}");
+    assert!(!e.contains("panicked"), "{e}");
+}
+
+#[test]
+fn count_prints_the_number_last() {
+    let o = cablespace(&["count"]);
+    assert!(o.status.success());
+    let out = stdout(&o);
+    assert_eq!(out.lines().last(), Some("1451520"));
+    assert!(out.contains("exits N_e: 8"));
+    assert!(out.contains("anchor candidates N_a: 15"));
+    let o = cablespace(&["count", "--set", "cables.single_candidates=[\"R1\",\"R6\",\"R11\"]"]);
+    assert_eq!(stdout(&o).lines().last(), Some("120960"));
+}
+
+#[test]
+fn preset_round_trips_through_config() {
+    let o = cablespace(&["preset", "ls2n-psw"]);
+    assert!(o.status.success());
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("robot.toml");
+    std::fs::write(&path, &o.stdout).unwrap();
+    assert!(stdout(&o).contains("# Exit points"), "commented TOML");
+    let c = cablespace(&["count", "--config", path.to_str().unwrap()]);
+    assert_eq!(stdout(&c).lines().last(), Some("1451520"));
+    assert_input_error(&["preset", "nope"], "unknown preset");
+}
+
+#[test]
+fn arrangement_table_and_json() {
+    let o = cablespace(&["arrangement", "0"]);
+    let out = stdout(&o);
+    assert!(out.contains("L1a    R3      A1"), "{out}");
+    assert!(out.contains("S2     R2      A8"), "{out}");
+    let o = cablespace(&["arrangement", "1451519", "--json"]);
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["cables"][0]["exit"], "A8");
+    assert_eq!(v["singles"], serde_json::json!(["R12", "R15"]));
+}
+
+#[test]
+fn workspace_csv_rows_in_grid_order() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("ws.csv");
+    let o = cablespace(&["workspace", "7", "--divisions", "2,1,0", "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = read(&out);
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines[0], "x,y,z,feasible,margin");
+    assert_eq!(lines.len(), 1 + 6);
+    assert!(lines[1].starts_with("-2,-1.75,0,"));
+    assert!(lines[2].starts_with("0,-1.75,0,"));
+    assert!(lines[4].starts_with("-2,1.75,0,"));
+    assert!(!text.contains("NaN") && !text.contains("nan"));
+    let e = stderr(&o);
+    assert!(e.contains("N_S = ") && e.contains("R_S = "), "{e}");
+}
+
+#[test]
+fn workspace_json() {
+    let o = cablespace(&["workspace", "3", "--divisions", "1", "--format", "json", "--mode", "platform"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["points"].as_array().unwrap().len(), 8);
+    assert_eq!(v["mode"], "platform");
+}
+
+#[test]
+fn bad_arguments_exit_2_with_a_clear_message() {
+    assert_input_error(&["workspace", "0", "--mode", "magic"], "--mode");
+    assert_input_error(&["workspace", "1451520"], "out of range");
+    assert_input_error(&["workspace", "-3"], "ID");
+    assert_input_error(&["workspace", "0", "--divisions", "-1"], "--divisions");
+    assert_input_error(&["workspace", "0", "--divisions", "2,x,3"], "--divisions");
+    assert_input_error(&["workspace", "0", "--divisions", "1,2"], "--divisions");
+    assert_input_error(&["workspace", "0", "--algorithm", "simplex9"], "--algorithm");
+    assert_input_error(&["arrangement", "abc"], "ID");
+    assert_input_error(&["count", "--set", "cables.tension_min=-1.0"], "cables.tension_min");
+    assert_input_error(&["count", "--set", "wrist.moment_tolerance=-1.0"], "wrist.moment_tolerance");
+    assert_input_error(&["count", "--set", "novalue"], "KEY=VALUE");
+    assert_input_error(&["count", "--config", "/nonexistent/robot.toml"], "--config");
+    assert_input_error(&["search", "--top", "0"], "--top");
+    assert_input_error(&["search", "--shard", "3/2"], "--shard");
+    assert_input_error(&["search", "--shard", "x"], "--shard");
+    assert_input_error(&["search", "--threads", "0"], "--threads");
+    assert_input_error(&["frobnicate"], "unrecognized subcommand");
+}
+
+#[test]
+fn config_errors_name_key_and_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("bad.toml");
+    let text = cablespace_model_text().replace("drum_radius = 0.02", "drum_radius = 0.02\ndrum_radiu = 1.0");
+    std::fs::write(&path, text).unwrap();
+    let o = cablespace(&["count", "--config", path.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = stderr(&o);
+    assert!(e.contains("wrist.drum_radiu"), "{e}");
+    assert!(e.contains("bad.toml:"), "{e}");
+}
+
+fn cablespace_model_text() -> String {
+    cablespace::model::preset_text("ls2n-psw").unwrap().to_string()
+}
+
+#[test]
+fn help_explains_the_physics_knobs() {
+    let o = cablespace(&["--help"]);
+    let h = stdout(&o);
+    for k in ["tension_min", "moment_tolerance", "hybrid", "μ"] {
+        assert!(h.contains(k), "--help lacks {k}");
+    }
+    let o = cablespace(&["workspace", "--help"]);
+    let h = stdout(&o);
+    assert!(h.contains("--mode") && h.contains("--divisions") && h.contains("W_SW"), "{h}");
+}

@@ -1,0 +1,163 @@
+//! The search: reproducible for any thread count, exact top K, shards = one run, resume =
+//! uninterrupted run, and results directories that are never clobbered.
+
+use crate::{cablespace, read, stderr};
+use std::path::Path;
+
+/// The paper's reduced candidates on a 2×2×2 grid around the centre, platform mode:
+/// 120,960 arrangements × 8 points, with a spread of R_S.
+const SMALL: &[&str] = &[
+    "--set",
+    "cables.single_candidates=[\"R1\",\"R6\",\"R11\"]",
+    "--set",
+    "workspace.min=[-1.0,-1.0,1.0]",
+    "--set",
+    "workspace.max=[1.0,1.0,3.0]",
+    "--divisions",
+    "1",
+    "--mode",
+    "platform",
+    "--quiet",
+];
+
+fn search(dir: &Path, extra: &[&str]) -> std::process::Output {
+    let mut args = vec!["search", "--out", dir.to_str().unwrap()];
+    args.extend_from_slice(SMALL);
+    args.extend_from_slice(extra);
+    cablespace(&args)
+}
+
+fn ok(o: std::process::Output) {
+    assert!(o.status.success(), "{}", stderr(&o));
+}
+
+#[test]
+fn same_files_for_any_thread_count_and_top_k_is_the_head() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (a, b, c) = (tmp.path().join("t1"), tmp.path().join("t2"), tmp.path().join("top"));
+    ok(search(&a, &["--threads", "1"]));
+    ok(search(&b, &["--threads", "2"]));
+    for f in ["ranking.csv", "best_workspace.csv"] {
+        assert_eq!(read(a.join(f)), read(b.join(f)), "{f} differs between 1 and 2 threads");
+    }
+    let full = read(a.join("ranking.csv"));
+    let lines: Vec<&str> = full.lines().collect();
+    assert_eq!(lines[0], "rank,id,singles,exits,n_feasible,ratio");
+    assert_eq!(lines.len(), 1 + 120_960);
+    // Sorted by n_feasible descending, then id ascending.
+    let rows: Vec<(u64, u32)> = lines[1..]
+        .iter()
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            (f[1].parse().unwrap(), f[4].parse().unwrap())
+        })
+        .collect();
+    assert!(rows.windows(2).all(|w| w[0].1 > w[1].1 || (w[0].1 == w[1].1 && w[0].0 < w[1].0)));
+    assert!(rows[0].1 > 0 && rows.last().unwrap().1 < rows[0].1, "a spread of N_S");
+    ok(search(&c, &["--top", "100"]));
+    let top = read(c.join("ranking.csv"));
+    let head: Vec<&str> = lines[..101].to_vec();
+    assert_eq!(top.lines().collect::<Vec<_>>(), head);
+    assert_eq!(read(c.join("best_workspace.csv")), read(a.join("best_workspace.csv")));
+    let s: serde_json::Value = serde_json::from_str(&read(c.join("summary.json"))).unwrap();
+    assert!(s["pruning"]["tests_saved"].as_u64().unwrap() > 0, "pruning saved work");
+    let n_feasible = read(a.join("best_workspace.csv")).lines().skip(1).filter(|l| l.split(',').nth(3) == Some("1")).count();
+    assert_eq!(n_feasible as u32, rows[0].1, "best_workspace.csv matches the ranking");
+}
+
+#[test]
+fn merged_shards_equal_one_run() {
+    let tmp = tempfile::tempdir().unwrap();
+    let one = tmp.path().join("one");
+    ok(search(&one, &["--top", "50"]));
+    let mut dirs = Vec::new();
+    for i in 0..3 {
+        let d = tmp.path().join(format!("shard{i}"));
+        ok(search(&d, &["--top", "50", "--shard", &format!("{i}/3")]));
+        dirs.push(d);
+    }
+    let merged = tmp.path().join("merged");
+    let mut args = vec!["merge", merged.to_str().unwrap()];
+    args.extend(dirs.iter().map(|d| d.to_str().unwrap()));
+    ok(cablespace(&args));
+    for f in ["ranking.csv", "best_workspace.csv"] {
+        assert_eq!(read(one.join(f)), read(merged.join(f)), "{f}");
+    }
+    // A missing shard is refused.
+    let o = cablespace(&["merge", tmp.path().join("m2").to_str().unwrap(), dirs[0].to_str().unwrap(), dirs[2].to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("missing shards: 1/3"), "{}", stderr(&o));
+}
+
+#[test]
+fn interrupted_search_resumes_to_the_same_files() {
+    let tmp = tempfile::tempdir().unwrap();
+    let full = tmp.path().join("full");
+    let part = tmp.path().join("part");
+    // Hybrid on 3×3×3 points: long enough to interrupt.
+    let heavy = ["--mode", "hybrid", "--divisions", "2"];
+    ok(search(&full, &heavy));
+    let mut args: Vec<String> = vec!["search".into(), "--out".into(), part.to_str().unwrap().into()];
+    args.extend(SMALL.iter().map(|s| s.to_string()));
+    args.extend(heavy.iter().map(|s| s.to_string()));
+    args.extend(["--threads".into(), "1".into(), "--checkpoint-every".into(), "0.2".into()]);
+    let child = std::process::Command::new(env!("CARGO_BIN_EXE_cablespace"))
+        .args(&args)
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(700));
+    let _ = std::process::Command::new("kill").args(["-INT", &child.id().to_string()]).status();
+    let out = child.wait_with_output().unwrap();
+    if out.status.code() == Some(130) {
+        assert!(part.join("checkpoint.bin").exists());
+        assert!(!part.join("ranking.csv").exists());
+        assert!(String::from_utf8_lossy(&out.stderr).contains("--resume"));
+        // Without --resume the directory is refused; with another config too.
+        let o = search(&part, &heavy);
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        let o = search(&part, &["--mode", "hybrid", "--divisions", "3", "--resume"]);
+        assert_eq!(o.status.code(), Some(2));
+        assert!(stderr(&o).contains("another search"), "{}", stderr(&o));
+        let mut again = heavy.to_vec();
+        again.push("--resume");
+        ok(search(&part, &again));
+        assert!(!part.join("checkpoint.bin").exists());
+    } else {
+        // The machine was fast enough to finish first: still check the files.
+        assert!(out.status.success());
+    }
+    for f in ["ranking.csv", "best_workspace.csv"] {
+        assert_eq!(read(full.join(f)), read(part.join(f)), "{f}");
+    }
+}
+
+#[test]
+fn results_directories_are_never_clobbered() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path().join("res");
+    ok(search(&d, &["--top", "5"]));
+    let before = read(d.join("ranking.csv"));
+    // Another search into the same directory: refused, nothing overwritten.
+    let o = search(&d, &["--top", "6"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("another search"), "{}", stderr(&o));
+    assert_eq!(read(d.join("ranking.csv")), before);
+    // Foreign files.
+    let f = tmp.path().join("foreign");
+    std::fs::create_dir(&f).unwrap();
+    std::fs::write(f.join("ranking.csv"), "mine\n").unwrap();
+    let o = search(&f, &[]);
+    assert_eq!(o.status.code(), Some(2));
+    assert_eq!(read(f.join("ranking.csv")), "mine\n");
+    // A file where the directory should be.
+    let file = tmp.path().join("file");
+    std::fs::write(&file, "x").unwrap();
+    let o = search(&file, &[]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("not a directory"), "{}", stderr(&o));
+    // K = 0.
+    let o = search(&tmp.path().join("k0"), &["--top", "0"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(!tmp.path().join("k0").exists());
+}

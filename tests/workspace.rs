@@ -1,0 +1,101 @@
+//! Workspaces of whole arrangements: every algorithm agrees with `reference` at every grid
+//! point that is not a boundary point, in both modes.
+
+use cablespace::feasibility::{DEFAULT_TOL, registry};
+use cablespace::model::{Mode, Robot};
+use cablespace::search::{Evaluator, workspace};
+
+fn check(robot: &Robot, mode: Mode, ids: &[u64]) {
+    let eval = Evaluator::new(robot, mode, &robot.workspace.grid, DEFAULT_TOL);
+    for &id in ids {
+        let arr = robot.arrangement(id).unwrap();
+        let mut reference = cablespace::feasibility::by_name("reference").unwrap();
+        let r = workspace(&eval, &arr, reference.as_mut()).unwrap();
+        for info in registry() {
+            let mut algo = (info.make)();
+            let w = workspace(&eval, &arr, algo.as_mut()).unwrap();
+            for i in 0..w.points.len() {
+                assert!(!w.margin[i].is_nan());
+                if r.margin[i].abs() < DEFAULT_TOL || w.margin[i].abs() < DEFAULT_TOL {
+                    continue;
+                }
+                assert_eq!(
+                    w.feasible[i], r.feasible[i],
+                    "{} vs reference: arrangement {id}, {mode} mode, point {i} {:?}: margins {} / {}",
+                    info.name, w.points[i], w.margin[i], r.margin[i]
+                );
+                if r.margin[i].is_finite() && w.margin[i].is_finite() {
+                    let scale = 1.0 + r.margin[i].abs();
+                    assert!(
+                        (w.margin[i] - r.margin[i]).abs() < 1e-5 * scale,
+                        "{}: margin {} vs {} at arrangement {id} point {i}",
+                        info.name, w.margin[i], r.margin[i]
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn hybrid_workspaces_agree_with_reference() {
+    let robot = Robot::preset("ls2n-psw").unwrap();
+    let robot = robot
+        .with_overrides(&["workspace.divisions=[6, 6, 6]".parse().unwrap()])
+        .unwrap();
+    check(&robot, Mode::Hybrid, &[0, 4321, 777_777, 1_451_519]);
+}
+
+#[test]
+fn platform_workspaces_agree_with_reference() {
+    let robot = Robot::preset("ls2n-psw").unwrap();
+    let robot = robot
+        .with_overrides(&["workspace.divisions=[6, 6, 6]".parse().unwrap()])
+        .unwrap();
+    check(&robot, Mode::Platform, &[1, 98_765, 1_000_000]);
+}
+
+#[test]
+fn mu_zero_gives_an_almost_empty_hybrid_workspace() {
+    // MODEL.md §5: with μ = 0 and m_e = 0 the 9 equations force t_a = t_b in every loop and
+    // hold only on a surface of measure zero.
+    let robot = Robot::preset("ls2n-psw")
+        .unwrap()
+        .with_overrides(&["wrist.moment_tolerance=0.0".parse().unwrap()])
+        .unwrap();
+    let eval = Evaluator::new(&robot, Mode::Hybrid, &robot.workspace.grid, DEFAULT_TOL);
+    let plat = Evaluator::new(&robot, Mode::Platform, &robot.workspace.grid, DEFAULT_TOL);
+    let mut algo = cablespace::feasibility::by_name(cablespace::feasibility::DEFAULT_ALGORITHM).unwrap();
+    let mut hybrid_total = 0;
+    let mut platform_total = 0;
+    for id in [10, 20_000, 500_000, 1_200_000] {
+        let arr = robot.arrangement(id).unwrap();
+        let h = workspace(&eval, &arr, algo.as_mut()).unwrap();
+        let p = workspace(&plat, &arr, algo.as_mut()).unwrap();
+        // Hybrid feasibility implies platform feasibility.
+        for i in 0..h.points.len() {
+            assert!(!h.feasible[i] || p.feasible[i]);
+        }
+        hybrid_total += h.n_feasible();
+        platform_total += p.n_feasible();
+    }
+    assert!(platform_total > 0);
+    assert!(hybrid_total * 20 < platform_total.max(20), "{hybrid_total} vs {platform_total}");
+}
+
+#[test]
+fn zero_length_cable_is_infeasible_not_an_error() {
+    let robot = Robot::preset("ls2n-psw").unwrap();
+    let arr = robot.arrangement(0).unwrap();
+    // The pose where cable 0's anchor sits on its exit.
+    let exit = robot.exits[arr.exits[0]].position;
+    let p = exit - robot.rotation * robot.anchors[arr.anchors[0]].position;
+    let grid = cablespace::model::Grid::new(p, p, [0, 0, 0]).unwrap();
+    let eval = Evaluator::new(&robot, Mode::Hybrid, &grid, DEFAULT_TOL);
+    for info in registry() {
+        let mut algo = (info.make)();
+        let w = workspace(&eval, &arr, algo.as_mut()).unwrap();
+        assert!(!w.feasible[0]);
+        assert_eq!(w.margin[0], f64::NEG_INFINITY);
+    }
+}
