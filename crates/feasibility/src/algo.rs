@@ -170,8 +170,13 @@ static REGISTRY: &[AlgorithmInfo] = &[
         make: || Box::new(FastSeidel::new(Variant::R2)),
     },
     AlgorithmInfo {
+        name: "seidel8",
+        description: "seidel2 with the specialised n = 8 path (static basis, 2-D LP), no reuse",
+        make: || Box::new(FastSeidel::new(Variant::N8)),
+    },
+    AlgorithmInfo {
         name: "seidel2-reuse",
-        description: "seidel2 reusing the previous point's feasible basis and Farkas certificate",
+        description: "seidel8 reusing the previous point's Farkas certificates and free tensions",
         make: || Box::new(FastSeidel::new(Variant::R2Reuse)),
     },
 ];
@@ -241,6 +246,44 @@ pub fn check_problem(p: &Problem) -> Result<(), FeasibilityError> {
         }
     }
     Ok(())
+}
+
+/// [`check_problem`] with a fast path: when the sum of all used entries is finite, every
+/// entry is finite (a NaN or ∞ makes the sum non-finite), so only the scalar conditions
+/// remain; otherwise (including a finite overflow) the full check decides.
+#[inline]
+pub fn check_problem_fast(p: &Problem) -> Result<(), FeasibilityError> {
+    let n = p.n;
+    if n == 0 || n > MAX_CABLES {
+        return check_problem(p);
+    }
+    let d = p.w_tp.as_slice();
+    let mut sum = 0.0;
+    for v in &d[..6 * n] {
+        sum += *v;
+    }
+    for v in p.wrench.iter() {
+        sum += *v;
+    }
+    let ok_bounds =
+        p.t_min.is_finite() && p.t_max.is_finite() && p.t_min >= 0.0 && p.t_min < p.t_max;
+    let ok_band = match &p.band {
+        None => true,
+        Some(b) => {
+            for v in &b.w_sw.as_slice()[..3 * n] {
+                sum += *v;
+            }
+            for v in b.offset.iter() {
+                sum += *v;
+            }
+            b.mu.is_finite() && b.mu >= 0.0 && b.r_d.is_finite() && b.r_d >= 0.0
+        }
+    };
+    if sum.is_finite() && ok_bounds && ok_band {
+        Ok(())
+    } else {
+        check_problem(p)
+    }
 }
 
 /// Check a tolerance argument: finite and ≥ 0.

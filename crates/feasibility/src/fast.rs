@@ -9,9 +9,14 @@
 //! to the `reference` solver and are counted as fallbacks.
 
 use crate::algo::{
-    Certificate, Feasibility, Outcome, Stats, check_problem, check_tensions, check_tol,
+    Certificate, Feasibility, Outcome, Stats, check_problem, check_problem_fast, check_tensions,
+    check_tol,
 };
 use crate::elim::{Elim, eliminate, solve_dense};
+use crate::fast8::{
+    Elim8, Lp2, N8, Rows8, build_rows, cert_valid8, certificate8, eliminate_full, eliminate_static,
+    seidel2_ids, verify8,
+};
 use crate::problem::{FeasibilityError, MAX_CABLES, Problem, Tensions, Verdict};
 use crate::reference::Reference;
 use crate::seidel::{Lp, MAXD, NONE};
@@ -24,7 +29,10 @@ pub enum Variant {
     General,
     /// Dedicated 2-D LP when `r = 2`, generic otherwise.
     R2,
-    /// `R2` plus reuse of the previous point's feasible basis/centre and certificate.
+    /// `R2` with the specialised `n = 8` path ([`crate::fast8`]), no reuse.
+    N8,
+    /// `N8` plus reuse: the previous point's Farkas certificates (checked before any
+    /// factorisation after an infeasible point) and its free tensions as the LP's start.
     R2Reuse,
 }
 
@@ -39,21 +47,11 @@ const ID_ART: u16 = 100;
 const INCONS_TOL: f64 = 1e-11;
 const INCONS_SURE: f64 = 1e-7;
 
-#[derive(Clone, Copy, Debug)]
-struct FeasibleState {
-    basic: [usize; 6],
-    free: [usize; MAX_CABLES],
-    nfree: usize,
-    z: [f64; MAX_CABLES],
-}
-
 /// Result of a margin solve.
 struct MarginSol {
     s: f64,
     t: Option<Tensions>,
     cert: Option<Certificate>,
-    /// Centre `z` (free tensions) of a fast solve, for reuse.
-    state: Option<FeasibleState>,
 }
 
 /// The elimination + Seidel algorithms (see the module docs).
@@ -63,10 +61,13 @@ pub struct FastSeidel {
     el: Elim,
     reference: Option<Reference>,
     stats: Stats,
-    feasible: Option<FeasibleState>,
     /// Most recent verified certificates, most recently useful first.
     certs: [Option<Certificate>; NCERT],
     last_infeasible: bool,
+    el8: Elim8,
+    rows8: Rows8,
+    /// Free columns and free tensions of the previous feasible point (n = 8 path).
+    z_prev: Option<([usize; 2], [f64; 2])>,
 }
 
 /// Number of certificates kept for reuse.
@@ -81,10 +82,82 @@ impl FastSeidel {
             el: Elim::default(),
             reference: None,
             stats: Stats::default(),
-            feasible: None,
             certs: [None; NCERT],
             last_infeasible: false,
+            el8: Elim8::default(),
+            rows8: Rows8::new(),
+            z_prev: None,
         }
+    }
+
+    /// The specialised `n = 8` relaxed test ([`crate::fast8`]), with or without reuse.
+    /// Anything it cannot decide exactly (rank < 6, ill-conditioned, failed verification)
+    /// goes to [`FastSeidel::counts_full`].
+    fn counts8(&mut self, p: &Problem, tol: f64, reuse: bool) -> Result<bool, FeasibilityError> {
+        if reuse && self.last_infeasible && self.try_cert_reuse8(p, tol) {
+            self.stats.infeasible_hits += 1;
+            return Ok(false);
+        }
+        if !(eliminate_static(p, &mut self.el8) || eliminate_full(p, &mut self.el, &mut self.el8)) {
+            let c = self.counts_full(p, tol)?;
+            self.last_infeasible = !c;
+            return Ok(c);
+        }
+        build_rows(p, &self.el8, tol, &mut self.rows8);
+        let lo = p.t_min - tol;
+        let hi = p.t_max + tol;
+        let eps = 1e-10 * p.t_max.max(1.0);
+        let mid = 0.5 * (lo + hi);
+        let mut z0 = [mid, mid];
+        let mut warm = false;
+        if let (true, Some((free, z))) = (reuse, self.z_prev)
+            && free == self.el8.free
+        {
+            z0 = [z[0].clamp(lo, hi), z[1].clamp(lo, hi)];
+            warm = true;
+        }
+        match seidel2_ids(&self.rows8, lo, hi, eps, z0) {
+            Lp2::Feasible(z, unmoved) => {
+                if !verify8(p, &self.el8, z, tol, 1e-9 * p.t_max.max(1.0)) {
+                    let c = self.counts_full(p, tol)?;
+                    self.last_infeasible = !c;
+                    return Ok(c);
+                }
+                if warm && unmoved {
+                    self.stats.feasible_hits += 1;
+                } else {
+                    self.stats.full_solves += 1;
+                }
+                if reuse {
+                    self.z_prev = Some((self.el8.free, z));
+                }
+                self.last_infeasible = false;
+                Ok(true)
+            }
+            Lp2::Infeasible(ids) => {
+                self.stats.full_solves += 1;
+                if reuse && let Some(c) = certificate8(p, &self.el8, &self.rows8, ids, tol) {
+                    self.certs.rotate_right(1);
+                    self.certs[0] = Some(c);
+                }
+                self.last_infeasible = true;
+                Ok(false)
+            }
+        }
+    }
+
+    fn try_cert_reuse8(&mut self, p: &Problem, tol: f64) -> bool {
+        for k in 0..NCERT {
+            match &self.certs[k] {
+                None => return false,
+                Some(c) if cert_valid8(c, p, tol) => {
+                    self.certs[..=k].rotate_right(1);
+                    return true;
+                }
+                _ => {}
+            }
+        }
+        false
     }
 
     fn reference(&mut self) -> &mut Reference {
@@ -98,7 +171,6 @@ impl FastSeidel {
             s: r.margin,
             t: r.t,
             cert: r.cert,
-            state: None,
         })
     }
 
@@ -286,7 +358,6 @@ impl FastSeidel {
                     s: f64::NEG_INFINITY,
                     t: None,
                     cert: None,
-                    state: None,
                 });
             }
             return self.fallback_margin(p);
@@ -377,17 +448,6 @@ impl FastSeidel {
             if check_tensions(&shifted, &t, 0.0, slack).is_err() {
                 return self.fallback_margin(p);
             }
-            let mut state = None;
-            if self.el.rank == 6 {
-                let mut z = [0.0; MAX_CABLES];
-                z[..r].copy_from_slice(&x[..r]);
-                state = Some(FeasibleState {
-                    basic: self.el.basic,
-                    free: self.el.free,
-                    nfree: r,
-                    z,
-                });
-            }
             let cert = if s < 0.0 {
                 self.certificate_from_basis(p, &basis[..d], &scales, tol)
             } else {
@@ -397,7 +457,6 @@ impl FastSeidel {
                 s,
                 t: Some(t),
                 cert,
-                state,
             });
         }
     }
@@ -480,53 +539,6 @@ impl FastSeidel {
             None
         }
     }
-
-    /// Try the stored feasible basis and centre at `p`.
-    fn try_feasible_reuse(&self, p: &Problem, tol: f64) -> bool {
-        let Some(st) = &self.feasible else {
-            return false;
-        };
-        if st.nfree + 6 != p.n {
-            return false;
-        }
-        let mut m = [[0.0f64; 6]; 6];
-        let mut rhs = [0.0f64; 6];
-        for i in 0..6 {
-            let mut v = p.wrench[i];
-            for j in 0..st.nfree {
-                v -= p.w_tp[(i, st.free[j])] * st.z[j];
-            }
-            rhs[i] = v;
-            for (k, &col) in st.basic.iter().enumerate() {
-                m[i][k] = p.w_tp[(i, col)];
-            }
-        }
-        let Some(tb) = solve_dense(m, rhs, 6) else {
-            return false;
-        };
-        let mut t = Tensions::zeros();
-        for j in 0..st.nfree {
-            t[st.free[j]] = st.z[j];
-        }
-        for (k, &col) in st.basic.iter().enumerate() {
-            t[col] = tb[k];
-        }
-        check_tensions(p, &t, tol, 1e-9 * p.t_max.max(1.0)).is_ok()
-    }
-
-    fn try_cert_reuse(&mut self, p: &Problem, tol: f64) -> bool {
-        for k in 0..NCERT {
-            match &self.certs[k] {
-                None => return false,
-                Some(c) if c.is_valid(p, tol) => {
-                    self.certs[..=k].rotate_right(1);
-                    return true;
-                }
-                _ => {}
-            }
-        }
-        false
-    }
 }
 
 /// Seidel's LP in 2-D for a feasible point: `rows` are `[a0, a1, b]` (a·z ≤ b, max-norm
@@ -593,6 +605,7 @@ impl Feasibility for FastSeidel {
         match self.variant {
             Variant::General => "seidel",
             Variant::R2 => "seidel2",
+            Variant::N8 => "seidel8",
             Variant::R2Reuse => "seidel2-reuse",
         }
     }
@@ -606,45 +619,15 @@ impl Feasibility for FastSeidel {
     }
 
     fn counts(&mut self, p: &Problem, tol: f64) -> Result<bool, FeasibilityError> {
-        check_problem(p)?;
+        check_problem_fast(p)?;
         check_tol(tol)?;
         self.stats.tests += 1;
-        if self.variant != Variant::R2Reuse {
-            return self.counts_full(p, tol);
+        match self.variant {
+            Variant::N8 | Variant::R2Reuse if p.n == N8 => {
+                self.counts8(p, tol, self.variant == Variant::R2Reuse)
+            }
+            _ => self.counts_full(p, tol),
         }
-        if self.last_infeasible {
-            if self.try_cert_reuse(p, tol) {
-                self.stats.infeasible_hits += 1;
-                return Ok(false);
-            }
-            if self.try_feasible_reuse(p, tol) {
-                self.stats.feasible_hits += 1;
-                self.last_infeasible = false;
-                return Ok(true);
-            }
-        } else {
-            if self.try_feasible_reuse(p, tol) {
-                self.stats.feasible_hits += 1;
-                return Ok(true);
-            }
-            if self.try_cert_reuse(p, tol) {
-                self.stats.infeasible_hits += 1;
-                self.last_infeasible = true;
-                return Ok(false);
-            }
-        }
-        let sol = self.margin_full(p, tol)?;
-        let c = sol.s > -tol;
-        if c {
-            if sol.state.is_some() {
-                self.feasible = sol.state;
-            }
-        } else if sol.cert.is_some() {
-            self.certs.rotate_right(1);
-            self.certs[0] = sol.cert;
-        }
-        self.last_infeasible = !c;
-        Ok(c)
     }
 
     fn margin(&mut self, p: &Problem) -> Result<f64, FeasibilityError> {
@@ -672,9 +655,9 @@ impl Feasibility for FastSeidel {
     }
 
     fn reset(&mut self) {
-        self.feasible = None;
         self.certs = [None; NCERT];
         self.last_infeasible = false;
+        self.z_prev = None;
     }
 
     fn stats(&self) -> Stats {

@@ -25,6 +25,7 @@
 mod algo;
 mod elim;
 mod fast;
+mod fast8;
 mod problem;
 mod reference;
 pub mod seidel;

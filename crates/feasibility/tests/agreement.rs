@@ -22,3 +22,49 @@ fn registry_and_unknown_names() {
     let e = by_name("nope").err().unwrap();
     assert!(e.to_string().contains("seidel2-reuse"), "{e}");
 }
+
+/// The specialised n = 8 path (`seidel8`, and `seidel2-reuse` with certificates and warm
+/// starts) against the general path's margin (`seidel`, full pivoting + generic Seidel
+/// LP in (z, s)) on many generated cases, near-boundary and degenerate ones included.
+#[test]
+fn n8_path_agrees_with_general_path() {
+    use cablespace_feasibility::testgen::Generator;
+    let tol = DEFAULT_TOL;
+    let mut generator = Generator::new(7, tol);
+    let mut general = by_name("seidel").unwrap();
+    let mut algs = [
+        by_name("seidel8").unwrap(),
+        by_name("seidel2-reuse").unwrap(),
+    ];
+    let (mut checked, mut n8, mut feasible) = (0u64, 0u64, 0u64);
+    for _ in 0..40_000 {
+        let case = generator.next_case();
+        let p = &case.problem;
+        if case.starts_sequence {
+            for a in algs.iter_mut() {
+                a.reset();
+            }
+        }
+        let s = general.margin(p).expect("general margin");
+        assert!(!s.is_nan());
+        let counts: Vec<bool> = algs
+            .iter_mut()
+            .map(|a| a.counts(p, tol).expect("counts"))
+            .collect();
+        // counts is the relaxed test: it must be true when s* ≥ 0 and false when s* ≤ −2 tol.
+        let zone = 1e-6 * s.abs().max(1.0);
+        if s > -0.5 * tol + zone || s < -1.5 * tol - zone {
+            checked += 1;
+            for (a, c) in algs.iter().zip(&counts) {
+                assert_eq!(*c, s > -tol, "{} at s* = {s:e}: {p:?}", a.name());
+            }
+        }
+        n8 += (p.n == 8) as u64;
+        feasible += (s > 0.0) as u64;
+    }
+    println!("checked {checked}, n = 8: {n8}, feasible {feasible}");
+    assert!(checked > 30_000 && n8 > 20_000 && feasible > 1_000);
+    for a in &algs {
+        println!("{}: {:?}", a.name(), a.stats());
+    }
+}
