@@ -1,0 +1,320 @@
+"""Typed interface of the native module ``cablespace._core`` (checked by mypy stubtest)."""
+
+from collections.abc import Callable, Sequence
+from os import PathLike
+from typing import Any, Optional, Union, final
+
+import numpy as np
+import numpy.typing as npt
+from typing_extensions import TypeAlias
+
+__all__ = [
+    "Robot",
+    "Arrangement",
+    "Workspace",
+    "SearchResult",
+    "FeasibilityResult",
+    "feasible",
+    "algorithms",
+    "presets",
+    "ConfigError",
+    "DEFAULT_ALGORITHM",
+    "DEFAULT_TOL",
+    "MAX_CABLES",
+    "DEFAULT_PRESET",
+    "__version__",
+]
+
+__version__: str
+DEFAULT_ALGORITHM: str
+DEFAULT_PRESET: str
+DEFAULT_TOL: float
+MAX_CABLES: int
+
+_Divisions: TypeAlias = Union[int, str, Sequence[int]]
+"""Grid divisions: N, (NX, NY, NZ) or the CLI's ``"N"`` / ``"NX,NY,NZ"``."""
+
+_Band: TypeAlias = tuple[npt.ArrayLike, npt.ArrayLike, float, float]
+"""The wrist band (W_SW (3, n), m_e (3,), mu, r_d)."""
+
+class ConfigError(ValueError):
+    """A bad robot config: ``key`` (dotted path), ``line`` (1-based or None), ``message``,
+    ``origin`` (file, ``built-in NAME``, ``--set`` or None)."""
+
+    key: str
+    line: Optional[int]
+    message: str
+    origin: Optional[str]
+
+@final
+class Robot:
+    """A cable-driven parallel robot with a parallel spherical wrist (MODEL.md)."""
+
+    @staticmethod
+    def preset(name: str = "ls2n-psw") -> Robot:
+        """A built-in robot (see ``presets()``)."""
+
+    @staticmethod
+    def from_toml(path: Union[str, PathLike[str]]) -> Robot:
+        """Loads and validates a TOML config file."""
+
+    @staticmethod
+    def from_str(text: str) -> Robot:
+        """Parses and validates a TOML config text."""
+
+    def with_set(self, key: str, value: Any) -> Robot:
+        """A new robot with ``key`` set, like the CLI's ``--set KEY=VALUE`` (a str value is
+        TOML syntax; bools, numbers and sequences are converted)."""
+
+    def to_toml(self) -> str:
+        """The resolved TOML text."""
+
+    @property
+    def name(self) -> str:
+        """The robot's name."""
+
+    @property
+    def exit_names(self) -> list[str]:
+        """Exit point names, config order."""
+
+    @property
+    def exit_points(self) -> npt.NDArray[np.float64]:
+        """Exit points a_j in F0, shape (n_e, 3)."""
+
+    @property
+    def anchor_names(self) -> list[str]:
+        """Anchor candidate names, config order."""
+
+    @property
+    def anchor_points(self) -> npt.NDArray[np.float64]:
+        """Anchor candidates b_k in F1, shape (n_a, 3)."""
+
+    @property
+    def anchor_roles(self) -> list[str]:
+        """``"single"`` or ``"loop"`` per anchor candidate."""
+
+    @property
+    def single_candidates(self) -> list[str]:
+        """Names of the single-cable anchor candidates."""
+
+    @property
+    def loops(self) -> list[tuple[str, str]]:
+        """Cable loops as (strand a, strand b) anchor names."""
+
+    @property
+    def cable_names(self) -> list[str]:
+        """Cable names: L1a, L1b, …, S1, S2, …"""
+
+    @property
+    def n_cables(self) -> int:
+        """n_c."""
+
+    @property
+    def tension_bounds(self) -> tuple[float, float]:
+        """(t_min, t_max) in N."""
+
+    @property
+    def rotation(self) -> npt.NDArray[np.float64]:
+        """Top-plate orientation R, (3, 3)."""
+
+    @property
+    def frame(self) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+        """Frame box (min, max), F0."""
+
+    @property
+    def grid_box(self) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+        """Workspace grid box (min, max), F0."""
+
+    @property
+    def divisions(self) -> tuple[int, int, int]:
+        """The config's grid divisions."""
+
+    @property
+    def mode(self) -> str:
+        """The config's mode, ``"hybrid"`` or ``"platform"``."""
+
+    def gravity_wrench(self) -> npt.NDArray[np.float64]:
+        """w_g, shape (6,)."""
+
+    def count(self) -> int:
+        """Number of arrangements N_CL."""
+
+    def arrangement(self, id: int) -> Arrangement:
+        """Decodes arrangement ``id``."""
+
+    def workspace(
+        self,
+        id: int,
+        mode: Optional[str] = None,
+        divisions: Optional[_Divisions] = None,
+        algorithm: Optional[str] = None,
+        *,
+        tol: float = ...,
+    ) -> Workspace:
+        """The static workspace of arrangement ``id`` (GIL released)."""
+
+    def wrench_matrix(self, id: int, point: npt.ArrayLike) -> npt.NDArray[np.float64]:
+        """(9, n_c): rows W_TP then W_SW at ``point``."""
+
+    def problem(self, id: int, point: npt.ArrayLike, mode: Optional[str] = None) -> dict[str, Any]:
+        """Keyword arguments of ``feasible`` for arrangement ``id`` at ``point``."""
+
+    def search(
+        self,
+        top: Optional[int] = None,
+        mode: Optional[str] = None,
+        divisions: Optional[_Divisions] = None,
+        single_candidates: Optional[Sequence[str]] = None,
+        threads: Optional[int] = None,
+        progress: Optional[Callable[[int, int], object]] = None,
+        *,
+        algorithm: Optional[str] = None,
+        tol: float = ...,
+    ) -> SearchResult:
+        """Ranks all arrangements by workspace size (GIL released, Ctrl-C stops it)."""
+
+@final
+class Arrangement:
+    """One arrangement: anchor and exit of every cable, in cable order."""
+
+    @property
+    def id(self) -> int: ...
+    @property
+    def subset(self) -> int: ...
+    @property
+    def sequence(self) -> int: ...
+    @property
+    def cables(self) -> list[str]: ...
+    @property
+    def anchors(self) -> list[str]: ...
+    @property
+    def exits(self) -> list[str]: ...
+    @property
+    def anchor_indices(self) -> list[int]: ...
+    @property
+    def exit_indices(self) -> list[int]: ...
+    @property
+    def singles(self) -> list[str]: ...
+    def cable_table(self) -> list[tuple[str, str, str]]:
+        """(cable, anchor, exit) triples."""
+
+    def __len__(self) -> int: ...
+
+@final
+class Workspace:
+    """The static workspace of one arrangement on a grid."""
+
+    @property
+    def points(self) -> npt.NDArray[np.float64]:
+        """(N, 3) grid points, F0."""
+
+    @property
+    def feasible(self) -> npt.NDArray[np.bool_]:
+        """(N,) whether each point counts."""
+
+    @property
+    def margin(self) -> npt.NDArray[np.float64]:
+        """(N,) margin s* (N), −inf where the equalities have no solution."""
+
+    @property
+    def ratio(self) -> float:
+        """R_S."""
+
+    @property
+    def n_feasible(self) -> int:
+        """N_S."""
+
+    @property
+    def id(self) -> int: ...
+    @property
+    def mode(self) -> str: ...
+    @property
+    def divisions(self) -> tuple[int, int, int]: ...
+    @property
+    def algorithm(self) -> str: ...
+    @property
+    def tol(self) -> float: ...
+    def __len__(self) -> int: ...
+
+@final
+class SearchResult:
+    """The ranking of a search, best first, with the columns of ``ranking.csv``."""
+
+    @property
+    def rank(self) -> npt.NDArray[np.int64]: ...
+    @property
+    def id(self) -> npt.NDArray[np.int64]: ...
+    @property
+    def singles(self) -> npt.NDArray[np.str_]: ...
+    @property
+    def exits(self) -> npt.NDArray[np.str_]: ...
+    @property
+    def n_feasible(self) -> npt.NDArray[np.int64]: ...
+    @property
+    def ratio(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def columns(self) -> list[str]: ...
+    @property
+    def n_points(self) -> int: ...
+    @property
+    def n_arrangements(self) -> int: ...
+    @property
+    def top(self) -> Optional[int]: ...
+    @property
+    def mode(self) -> str: ...
+    @property
+    def divisions(self) -> tuple[int, int, int]: ...
+    @property
+    def algorithm(self) -> str: ...
+    @property
+    def wall(self) -> float: ...
+    @property
+    def tests(self) -> int: ...
+    @property
+    def threads(self) -> int: ...
+    def to_dict(self) -> dict[str, npt.NDArray[Any]]:
+        """The columns as numpy arrays."""
+
+    def to_pandas(self) -> Any:
+        """A ``pandas.DataFrame`` (pandas optional)."""
+
+    def to_csv(self) -> str:
+        """The ``ranking.csv`` text."""
+
+    def __len__(self) -> int: ...
+
+@final
+class FeasibilityResult:
+    """The answer of ``feasible``; truthy when the pose counts."""
+
+    @property
+    def feasible(self) -> bool: ...
+    @property
+    def verdict(self) -> str: ...
+    @property
+    def margin(self) -> Optional[float]: ...
+    @property
+    def tensions(self) -> Optional[npt.NDArray[np.float64]]: ...
+    @property
+    def certificate(self) -> Optional[tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]]: ...
+    @property
+    def algorithm(self) -> str: ...
+    def __bool__(self) -> bool: ...
+
+def feasible(
+    W: npt.ArrayLike,
+    w: npt.ArrayLike,
+    t_min: float,
+    t_max: float,
+    band: Optional[_Band] = None,
+    algorithm: Optional[str] = None,
+    *,
+    tol: float = ...,
+) -> FeasibilityResult:
+    """One wrench-feasibility test on one's own matrices (GIL released)."""
+
+def algorithms() -> list[tuple[str, str]]:
+    """(name, description) of every feasibility algorithm."""
+
+def presets() -> list[tuple[str, str]]:
+    """(name, description) of every built-in robot."""
