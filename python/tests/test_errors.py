@@ -1,0 +1,170 @@
+"""Every error is a Python exception: ConfigError naming the key, ValueError, OSError."""
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+import cablespace
+from cablespace import ConfigError
+
+
+def test_config_error_is_value_error() -> None:
+    assert issubclass(ConfigError, ValueError)
+    assert cablespace.ConfigError is cablespace._core.ConfigError
+
+
+def test_unknown_preset() -> None:
+    with pytest.raises(ConfigError, match="unknown preset") as e:
+        cablespace.Robot.preset("nope")
+    assert e.value.key == "preset"
+
+
+def test_missing_file(tmp_path: Path) -> None:
+    with pytest.raises(FileNotFoundError):
+        cablespace.Robot.from_toml(tmp_path / "missing.toml")
+
+
+def test_bad_file_names_origin_key_and_line(robot: cablespace.Robot, tmp_path: Path) -> None:
+    text = robot.to_toml().replace("tension_min = 1.0", "tension_min = 60.0")
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    with pytest.raises(ConfigError) as e:
+        cablespace.Robot.from_toml(path)
+    err = e.value
+    assert err.key.startswith("cables.tension_m")
+    assert err.origin == str(path)
+    assert isinstance(err.line, int) and text.splitlines()[err.line - 1].startswith("tension_")
+    assert err.message and err.key in str(err)
+
+
+def test_syntax_error() -> None:
+    with pytest.raises(ConfigError, match="TOML syntax") as e:
+        cablespace.Robot.from_str("name = [")
+    assert e.value.line == 1
+
+
+def test_missing_and_unknown_keys(robot: cablespace.Robot) -> None:
+    with pytest.raises(ConfigError) as e:
+        cablespace.Robot.from_str('name = "x"')
+    assert e.value.message == "missing key"
+    with pytest.raises(ConfigError) as e:
+        robot.with_set("wrist.colour", '"red"')
+    assert e.value.key == "wrist.colour"
+
+
+@pytest.mark.parametrize(
+    ("key", "value", "named"),
+    [
+        ("cables.tension_min", -1, "cables.tension_min"),
+        ("wrist.moment_tolerance", -0.1, "wrist.moment_tolerance"),
+        ("cables.single_candidates", ["R1", "R99"], "cables.single_candidates"),
+        ("workspace.mode", '"sideways"', "workspace.mode"),
+        ("workspace.divisions", [1, 2], "workspace.divisions"),
+    ],
+)
+def test_with_set_bad_values_name_the_key(robot: cablespace.Robot, key: str, value: Any, named: str) -> None:
+    with pytest.raises(ConfigError) as e:
+        robot.with_set(key, value)
+    assert e.value.key.startswith(named)
+
+
+def test_with_set_bad_toml_and_types(robot: cablespace.Robot) -> None:
+    with pytest.raises(ConfigError, match="not valid TOML") as e:
+        robot.with_set("workspace.mode", "platform")  # a TOML string needs quotes
+    assert e.value.origin == "--set"
+    with pytest.raises(ValueError, match="cannot express"):
+        robot.with_set("workspace.mode", {"a": 1})
+    with pytest.raises(ConfigError):
+        robot.with_set("", 1)
+
+
+@pytest.mark.parametrize("bad", [-1, 1_451_520, 10**30])
+def test_arrangement_id_out_of_range(robot: cablespace.Robot, bad: int) -> None:
+    with pytest.raises((ValueError, OverflowError)):
+        robot.arrangement(bad)
+
+
+def test_workspace_bad_arguments(robot: cablespace.Robot) -> None:
+    with pytest.raises(ValueError, match="mode"):
+        robot.workspace(0, mode="sideways")
+    with pytest.raises(ValueError, match="algorithm"):
+        robot.workspace(0, algorithm="simplex")
+    for d in (-1, "a", [1, 2], "1,2", True, 1.5):
+        with pytest.raises(ValueError, match="divisions"):
+            robot.workspace(0, divisions=d)  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="divisions"):
+        robot.workspace(0, divisions=100_000)
+    with pytest.raises(ValueError, match="tol"):
+        robot.workspace(0, tol=-1.0)
+    with pytest.raises(ValueError, match="out of range"):
+        robot.workspace(robot.count())
+
+
+def test_wrench_matrix_bad_points(robot: cablespace.Robot) -> None:
+    for p in ([0, 0], [0, 0, 0, 0], [0, 0, np.nan], "abc"):
+        with pytest.raises(ValueError, match="point"):
+            robot.wrench_matrix(0, p)
+    # Plate placed so that cable L1a has zero length: its anchor sits on its exit.
+    arr = robot.arrangement(0)
+    k, e = arr.anchor_indices[0], arr.exit_indices[0]
+    p = robot.exit_points[e] - robot.rotation @ robot.anchor_points[k]
+    with pytest.raises(ValueError, match="zero length"):
+        robot.wrench_matrix(0, p)
+    with pytest.raises(ValueError, match="zero length"):
+        robot.problem(0, p)
+
+
+def test_search_bad_arguments(robot: cablespace.Robot) -> None:
+    with pytest.raises(ValueError, match="top"):
+        robot.search(top=0)
+    with pytest.raises(ValueError, match="threads"):
+        robot.search(threads=0)
+    with pytest.raises(ConfigError) as e:
+        robot.search(single_candidates=["R1", "nope"])
+    assert e.value.key.startswith("cables.single_candidates")
+    with pytest.raises(ConfigError):
+        robot.search(single_candidates=["R1"])  # fewer candidates than single cables
+    with pytest.raises(TypeError):
+        robot.search(single_candidates="R1")  # type: ignore[arg-type]
+    with pytest.raises(TypeError, match="callable"):
+        robot.search(progress=42)  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="algorithm"):
+        robot.search(algorithm="simplex")
+    with pytest.raises(ValueError, match="mode"):
+        robot.search(mode="x")
+
+
+def _box(n: int = 12) -> dict[str, Any]:
+    return {"W": np.hstack([np.eye(6), -np.eye(6)])[:, :n], "w": np.zeros(6), "t_min": 1.0, "t_max": 2.0}
+
+
+def test_feasible_bad_arguments() -> None:
+    ok = _box()
+    with pytest.raises(ValueError, match="W"):
+        cablespace.feasible(np.zeros((5, 8)), ok["w"], 1.0, 2.0)
+    with pytest.raises(ValueError, match="W"):
+        cablespace.feasible(np.zeros((6, 17)), ok["w"], 1.0, 2.0)
+    with pytest.raises(ValueError, match="W"):
+        cablespace.feasible(np.zeros(6), ok["w"], 1.0, 2.0)
+    with pytest.raises(ValueError, match="W"):
+        cablespace.feasible("abc", ok["w"], 1.0, 2.0)
+    with pytest.raises(ValueError, match="w"):
+        cablespace.feasible(ok["W"], np.zeros(5), 1.0, 2.0)
+    with pytest.raises(ValueError, match="t_min"):
+        cablespace.feasible(ok["W"], ok["w"], 2.0, 1.0)
+    with pytest.raises(ValueError, match="t_min"):
+        cablespace.feasible(ok["W"], ok["w"], -1.0, 1.0)
+    with pytest.raises(ValueError, match="non-finite"):
+        cablespace.feasible(np.full((6, 12), np.nan), ok["w"], 1.0, 2.0)
+    with pytest.raises(ValueError, match="algorithm"):
+        cablespace.feasible(**ok, algorithm="simplex")
+    with pytest.raises(ValueError, match="tol"):
+        cablespace.feasible(**ok, tol=np.inf)
+    with pytest.raises(ValueError, match="band"):
+        cablespace.feasible(**ok, band=(np.zeros((3, 12)), np.zeros(3)))  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="W_SW"):
+        cablespace.feasible(**ok, band=(np.zeros((3, 11)), np.zeros(3), 0.1, 0.02))
+    with pytest.raises(ValueError, match="μ"):
+        cablespace.feasible(**ok, band=(np.zeros((3, 12)), np.zeros(3), -0.1, 0.02))
