@@ -71,7 +71,7 @@ pub struct FastSeidel {
 }
 
 /// Number of certificates kept for reuse.
-const NCERT: usize = 4;
+const NCERT: usize = 16;
 
 impl FastSeidel {
     /// A new instance of `variant`.
