@@ -43,18 +43,20 @@ pub(crate) struct RefSolution {
     pub cert: Option<Certificate>,
 }
 
-/// The settings of the first attempt, then of the retries.
+/// The settings of the first attempt, then of the retries. Clarabel can stall a hair above
+/// its default gap tolerance (1e-8) on deeply infeasible poses and stop with
+/// `AlmostSolved`; the retries ask for a 1e-7 duality gap (far below the 1e-5 N boundary
+/// tolerance, and the solution is checked by us anyway), more iterations and, last,
+/// no equilibration.
 fn retry_settings(base: &DefaultSettings<f64>) -> [DefaultSettings<f64>; 3] {
     let mut second = base.clone();
     second.max_iter = 400;
+    second.tol_gap_abs = 1e-7;
+    second.tol_gap_rel = 1e-7;
     second.equilibrate_max_iter = 50;
-    second.iterative_refinement_max_iter = 20;
-    second.iterative_refinement_reltol = 1e-15;
-    second.iterative_refinement_abstol = 1e-15;
     let mut third = second.clone();
     third.equilibrate_enable = false;
-    third.static_regularization_constant = 1e-10;
-    third.max_step_fraction = 0.9;
+    third.tol_feas = 1e-7;
     [base.clone(), second, third]
 }
 
@@ -150,12 +152,13 @@ impl Reference {
         // Only `Solved` and `PrimalInfeasible` are ever turned into a verdict.
         let mut solver = None;
         for settings in retry_settings(&self.settings) {
-            let mut s = DefaultSolver::new(&pm, &self.q, &a, &self.b, &cones, settings).map_err(
-                |e| FeasibilityError::Solver {
-                    solver: NAME,
-                    status: format!("setup error: {e}"),
-                },
-            )?;
+            let mut s =
+                DefaultSolver::new(&pm, &self.q, &a, &self.b, &cones, settings).map_err(|e| {
+                    FeasibilityError::Solver {
+                        solver: NAME,
+                        status: format!("setup error: {e}"),
+                    }
+                })?;
             s.solve();
             let done = matches!(
                 s.solution.status,
