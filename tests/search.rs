@@ -4,8 +4,8 @@
 use crate::{cablespace, read, stderr};
 use std::path::Path;
 
-/// The paper's reduced candidates on a 2×2×2 grid around the centre, platform mode:
-/// 120,960 arrangements × 8 points, with a spread of R_S.
+/// The paper's reduced candidates on a 2×2×2 grid around the centre (platform mode unless
+/// a test says otherwise): 120,960 arrangements × 8 points, with a spread of R_S.
 const SMALL: &[&str] = &[
     "--set",
     "cables.single_candidates=[\"R1\",\"R6\",\"R11\"]",
@@ -13,16 +13,18 @@ const SMALL: &[&str] = &[
     "workspace.min=[-1.0,-1.0,1.0]",
     "--set",
     "workspace.max=[1.0,1.0,3.0]",
-    "--divisions",
-    "1",
-    "--mode",
-    "platform",
     "--quiet",
 ];
 
 fn search(dir: &Path, extra: &[&str]) -> std::process::Output {
     let mut args = vec!["search", "--out", dir.to_str().unwrap()];
     args.extend_from_slice(SMALL);
+    if !extra.contains(&"--mode") {
+        args.extend_from_slice(&["--mode", "platform"]);
+    }
+    if !extra.contains(&"--divisions") {
+        args.extend_from_slice(&["--divisions", "1"]);
+    }
     args.extend_from_slice(extra);
     cablespace(&args)
 }

@@ -169,9 +169,8 @@ impl Evaluator {
                 n_feasible += 1;
             }
             if let Some(th) = threshold {
-                // Check every 64 points: the remaining points cannot lift N_S to the
-                // threshold.
-                if point % 64 == 63 {
+                // Stop when the remaining points cannot lift N_S to the threshold.
+                {
                     let remaining = total - point as u32 - 1;
                     if n_feasible + remaining < th.load(Ordering::Relaxed) {
                         return Ok(Evaluation {
