@@ -148,10 +148,9 @@ pub struct AlgorithmInfo {
     pub make: fn() -> Box<dyn Feasibility>,
 }
 
-/// The fastest exact algorithm as measured (elimination + dedicated 2-D Seidel LP).
-/// `seidel2-reuse` is not faster yet: its full solves run the 3-D margin LP to get a
-/// centre and a certificate, which costs more than the reuse saves on a coarse grid.
-pub const DEFAULT_ALGORITHM: &str = "seidel2";
+/// The fastest exact algorithm as measured (`cablespace bench feasibility`): the
+/// specialised n = 8 path with certificate reuse (other n take the general `seidel2` path).
+pub const DEFAULT_ALGORITHM: &str = "seidel2-reuse";
 
 static REGISTRY: &[AlgorithmInfo] = &[
     AlgorithmInfo {

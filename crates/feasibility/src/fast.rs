@@ -14,8 +14,8 @@ use crate::algo::{
 };
 use crate::elim::{Elim, eliminate, solve_dense};
 use crate::fast8::{
-    Elim8, Lp2, N8, Rows8, build_rows, cert_valid8, certificate8, eliminate_full, eliminate_static,
-    seidel2_ids, verify8,
+    CertPrefilter, Elim8, Lp2, N8, Rows8, build_rows, cert_valid8, certificate8, eliminate_full,
+    eliminate_static, seidel2_ids, verify8,
 };
 use crate::problem::{FeasibilityError, MAX_CABLES, Problem, Tensions, Verdict};
 use crate::reference::Reference;
@@ -71,7 +71,7 @@ pub struct FastSeidel {
 }
 
 /// Number of certificates kept for reuse.
-const NCERT: usize = 16;
+const NCERT: usize = 8;
 
 impl FastSeidel {
     /// A new instance of `variant`.
@@ -147,10 +147,11 @@ impl FastSeidel {
     }
 
     fn try_cert_reuse8(&mut self, p: &Problem, tol: f64) -> bool {
+        let pre = CertPrefilter::new(p, tol);
         for k in 0..NCERT {
             match &self.certs[k] {
                 None => return false,
-                Some(c) if cert_valid8(c, p, tol) => {
+                Some(c) if pre.may_hold(c) && cert_valid8(c, p, tol) => {
                     self.certs[..=k].rotate_right(1);
                     return true;
                 }

@@ -78,7 +78,9 @@ pub(crate) fn eliminate_static(p: &Problem, e: &mut Elim8) -> bool {
         for i in 0..6 {
             let v = d[6 * j + i];
             c[j][i] = v;
-            wmax = wmax.max(v.abs());
+            // Plain compare (maxsd): the entries are finite (checked before).
+            let a = v.abs();
+            wmax = if a > wmax { a } else { wmax };
         }
     }
     for i in 0..6 {
@@ -513,6 +515,82 @@ pub(crate) fn cert_valid8(c: &Certificate, p: &Problem, tol: f64) -> bool {
         guard += mu * l1;
     }
     gap > guard * 1e-12 && guard.is_finite()
+}
+
+/// A necessary condition of [`cert_valid8`] shared by all stored certificates of one
+/// problem: with `mid`, `half` the centre and half-width of the relaxed box,
+/// `max(g lo, g hi) = g·mid + |g|·half` and `Σ_j |g_j| ≥ |Σ_j g_j|`, so the gap is at most
+/// `lhs − mid·S − half·|S|` with `S = Σ_j g_j = (W_TP 1)ᵀy + (W_SW 1)ᵀλ` (row sums computed
+/// once). A certificate failing it cannot be valid; one passing it gets the full check.
+pub(crate) struct CertPrefilter {
+    rs: [f64; 6],
+    rsb: [f64; 3],
+    w: [f64; 6],
+    m: [f64; 3],
+    mu: f64,
+    band: bool,
+    mid: f64,
+    half: f64,
+}
+
+impl CertPrefilter {
+    #[inline]
+    pub(crate) fn new(p: &Problem, tol: f64) -> Self {
+        let d = p.w_tp.as_slice();
+        let mut rs = [0.0f64; 6];
+        for j in 0..N8 {
+            for i in 0..6 {
+                rs[i] += d[6 * j + i];
+            }
+        }
+        let mut rsb = [0.0f64; 3];
+        let mut m = [0.0f64; 3];
+        let mut mu = 0.0;
+        if let Some(b) = &p.band {
+            let s = b.w_sw.as_slice();
+            for j in 0..N8 {
+                for k in 0..3 {
+                    rsb[k] += s[3 * j + k];
+                }
+            }
+            m = b.offset.into();
+            mu = b.mu + tol * b.r_d;
+        }
+        let lo = p.t_min - tol;
+        let hi = p.t_max + tol;
+        CertPrefilter {
+            rs,
+            rsb,
+            w: p.wrench.into(),
+            m,
+            mu,
+            band: p.band.is_some(),
+            mid: 0.5 * (lo + hi),
+            half: 0.5 * (hi - lo),
+        }
+    }
+
+    /// `false` only when `c` certainly fails [`cert_valid8`] (up to rounding far below the
+    /// 1e-12 guard of the full check, which decides every `true`).
+    #[inline]
+    pub(crate) fn may_hold(&self, c: &Certificate) -> bool {
+        let y = &c.y;
+        let mut lhs = 0.0;
+        let mut sum = 0.0;
+        for i in 0..6 {
+            lhs += y[i] * self.w[i];
+            sum += y[i] * self.rs[i];
+        }
+        if self.band {
+            let l = &c.lambda;
+            for k in 0..3 {
+                lhs -= l[k] * self.m[k] + self.mu * l[k].abs();
+                sum += l[k] * self.rsb[k];
+            }
+        }
+        // NaN passes (the full check rejects it).
+        !(lhs - self.mid * sum - self.half * sum.abs() <= 0.0)
+    }
 }
 
 /// Whether the tensions of `z` satisfy `p` relaxed by `tol` (+ `slack`): bounds, band and

@@ -11,10 +11,14 @@
 //! - `reference`: the clarabel interior-point LP of the margin (slow, the referee);
 //! - `seidel`: Gaussian elimination with full pivoting to `t_B = x − Y z`, then an exact
 //!   Seidel LP in the `r = n − rank` free tensions (any `r ≤` [`seidel::MAXD`]);
-//! - `seidel2` ([`DEFAULT_ALGORITHM`]): the same with a dedicated 2-D LP for `r = 2` (the
-//!   default robot);
-//! - `seidel2-reuse`: `seidel2` plus reuse of the previous point's feasible basis/centre and
-//!   of the last Farkas certificates (full solves run the margin LP to produce them).
+//! - `seidel2`: the same with a dedicated 2-D LP for `r = 2` (the default robot);
+//! - `seidel8`: for `n = 8` with rank 6, the specialised fixed-size path of `fast8`
+//!   (static-basis Gauss–Jordan with row pivoting, 2-D Seidel LP naming the contradictory
+//!   half-planes, verified feasible points); anything else goes to `seidel2`;
+//! - `seidel2-reuse` ([`DEFAULT_ALGORITHM`]): `seidel8` plus reuse within an arrangement:
+//!   after an infeasible point the last [`Certificate`]s (Farkas, derived from the ≤ 3
+//!   contradictory half-planes and verified) are checked before any factorisation, and the
+//!   previous feasible point's free tensions start the LP.
 //!
 //! Redundancy above [`seidel::MAXD`] (margin: `MAXD − 1`) goes to `reference` (counted as
 //! a fallback).
