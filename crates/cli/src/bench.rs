@@ -223,6 +223,75 @@ fn feasibility(samples: usize, config: &ConfigArgs, eval_args: &EvalArgs, seed: 
 }
 
 fn agreement(cases: usize, seed: u64, json: bool) -> CmdResult {
-    let _ = (cases, seed, json);
-    Err(Failure::runtime("not built yet"))
+    use cablespace_feasibility::testgen::{AgreementReport, agreement_run};
+    use rayon::prelude::*;
+    if cases == 0 {
+        return Err(Failure::input("--cases: must be at least 1"));
+    }
+    // Blocks of cases with seeds derived from --seed, run in parallel and summed: the
+    // result does not depend on the thread count.
+    const BLOCK: usize = 5_000;
+    let blocks = cases.div_ceil(BLOCK);
+    let start = Instant::now();
+    let reports: Vec<AgreementReport> = (0..blocks)
+        .into_par_iter()
+        .map(|b| {
+            let n = BLOCK.min(cases - b * BLOCK);
+            agreement_run(n, seed.wrapping_mul(1_000_003).wrapping_add(b as u64), &[], cablespace_feasibility::DEFAULT_TOL)
+        })
+        .collect::<Result<_, _>>()
+        .map_err(|e| Failure::runtime(e.to_string()))?;
+    let mut total = reports[0].clone();
+    for r in &reports[1..] {
+        total.cases += r.cases;
+        total.reference_errors += r.reference_errors;
+        for k in 0..3 {
+            total.reference_verdicts[k] += r.reference_verdicts[k];
+            total.kinds[k] += r.kinds[k];
+        }
+        for (a, b) in total.algorithms.iter_mut().zip(&r.algorithms) {
+            a.disagreements += b.disagreements;
+            a.margin_mismatches += b.margin_mismatches;
+            a.nans += b.nans;
+            a.invalid_outputs += b.invalid_outputs;
+            a.errors += b.errors;
+            a.certificates += b.certificates;
+            a.stats += b.stats;
+            for e in &b.examples {
+                if a.examples.len() < 5 {
+                    a.examples.push(e.clone());
+                }
+            }
+        }
+    }
+    let wall = start.elapsed().as_secs_f64();
+    let bad: u64 = total.algorithms.iter().map(|a| a.disagreements + a.nans + a.invalid_outputs).sum();
+    if json {
+        let v = serde_json::json!({
+            "cases": total.cases,
+            "seed": seed,
+            "wall_time_s": wall,
+            "reference_errors": total.reference_errors,
+            "reference_verdicts": {"feasible": total.reference_verdicts[0], "infeasible": total.reference_verdicts[1], "boundary": total.reference_verdicts[2]},
+            "kinds": {"walk": total.kinds[0], "near_boundary": total.kinds[1], "degenerate": total.kinds[2]},
+            "algorithms": total.algorithms.iter().map(|a| serde_json::json!({
+                "name": a.name, "disagreements": a.disagreements, "margin_mismatches": a.margin_mismatches,
+                "nans": a.nans, "invalid_outputs": a.invalid_outputs, "errors": a.errors,
+                "certificates_checked": a.certificates, "fallbacks": a.stats.fallbacks, "examples": a.examples,
+            })).collect::<Vec<_>>(),
+        });
+        println!("{}", serde_json::to_string(&v).expect("json"));
+    } else {
+        print!("{total}");
+        for a in &total.algorithms {
+            for e in &a.examples {
+                println!("  {}: {e}", a.name);
+            }
+        }
+        println!("{:.1} s", wall);
+    }
+    if bad > 0 {
+        return Err(Failure::runtime(format!("{bad} disagreements, NaNs or invalid outputs")));
+    }
+    Ok(())
 }
