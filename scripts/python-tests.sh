@@ -36,4 +36,7 @@ export MPLBACKEND=Agg
 
 echo "== mypy stubtest cablespace._core"
 (cd "$root/python/tests" && "$py" -m mypy.stubtest cablespace._core)
+echo "== mypy (the package against its stub, the examples)"
+(cd "$root/python/tests" && "$py" -m mypy --strict --no-error-summary -p cablespace \
+    && "$py" -m mypy --strict --no-error-summary "$root/python/examples")
 echo "== done: build $((build_done - start)) s, tests $((SECONDS - build_done)) s"

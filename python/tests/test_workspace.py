@@ -117,7 +117,12 @@ def test_algorithms_agree(robot: Robot) -> None:
     ws = robot.workspace(28, divisions=2)
     for i in range(len(ws)):
         kw = robot.problem(28, ws.points[i])
-        verdicts = {n: cablespace.feasible(**kw, algorithm=n) for n in names}
+        verdicts = {}
+        for n in names:
+            try:
+                verdicts[n] = cablespace.feasible(**kw, algorithm=n)
+            except RuntimeError as e:  # a solver without a verdict (e.g. clarabel AlmostSolved)
+                assert "no verdict" in str(e)
         margins = [v.margin for v in verdicts.values() if v.margin is not None and np.isfinite(v.margin)]
         if margins and min(abs(m) for m in margins) < 1e-3:
             continue  # boundary: algorithms may disagree there (MODEL.md §5)
