@@ -154,7 +154,7 @@ pub fn count(args: &ConfigArgs) -> CmdResult {
         robot.singles
     );
     println!(
-        "N_CL = C({ne}, {nc}) · C({na}, {ns}) · {nc}! = {} · {} · {} ",
+        "N_CL = C({ne}, {nc}) · C({na}, {ns}) · {nc}! = {} · {} · {}",
         cablespace_model::arrangement::binomial(a.exits as u64, a.cables as u64),
         a.subsets,
         (1..=a.cables as u64).product::<u64>(),
