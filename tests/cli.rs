@@ -18,7 +18,11 @@ fn count_prints_the_number_last() {
     assert_eq!(out.lines().last(), Some("1451520"));
     assert!(out.contains("exits N_e: 8"));
     assert!(out.contains("anchor candidates N_a: 15"));
-    let o = cablespace(&["count", "--set", "cables.single_candidates=[\"R1\",\"R6\",\"R11\"]"]);
+    let o = cablespace(&[
+        "count",
+        "--set",
+        "cables.single_candidates=[\"R1\",\"R6\",\"R11\"]",
+    ]);
     assert_eq!(stdout(&o).lines().last(), Some("120960"));
 }
 
@@ -51,7 +55,14 @@ fn arrangement_table_and_json() {
 fn workspace_csv_rows_in_grid_order() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("ws.csv");
-    let o = cablespace(&["workspace", "7", "--divisions", "2,1,0", "--out", out.to_str().unwrap()]);
+    let o = cablespace(&[
+        "workspace",
+        "7",
+        "--divisions",
+        "2,1,0",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let text = read(&out);
     let lines: Vec<&str> = text.lines().collect();
@@ -67,7 +78,16 @@ fn workspace_csv_rows_in_grid_order() {
 
 #[test]
 fn workspace_json() {
-    let o = cablespace(&["workspace", "3", "--divisions", "1", "--format", "json", "--mode", "platform"]);
+    let o = cablespace(&[
+        "workspace",
+        "3",
+        "--divisions",
+        "1",
+        "--format",
+        "json",
+        "--mode",
+        "platform",
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(v["points"].as_array().unwrap().len(), 8);
@@ -82,12 +102,24 @@ fn bad_arguments_exit_2_with_a_clear_message() {
     assert_input_error(&["workspace", "0", "--divisions", "-1"], "--divisions");
     assert_input_error(&["workspace", "0", "--divisions", "2,x,3"], "--divisions");
     assert_input_error(&["workspace", "0", "--divisions", "1,2"], "--divisions");
-    assert_input_error(&["workspace", "0", "--algorithm", "simplex9"], "--algorithm");
+    assert_input_error(
+        &["workspace", "0", "--algorithm", "simplex9"],
+        "--algorithm",
+    );
     assert_input_error(&["arrangement", "abc"], "ID");
-    assert_input_error(&["count", "--set", "cables.tension_min=-1.0"], "cables.tension_min");
-    assert_input_error(&["count", "--set", "wrist.moment_tolerance=-1.0"], "wrist.moment_tolerance");
+    assert_input_error(
+        &["count", "--set", "cables.tension_min=-1.0"],
+        "cables.tension_min",
+    );
+    assert_input_error(
+        &["count", "--set", "wrist.moment_tolerance=-1.0"],
+        "wrist.moment_tolerance",
+    );
     assert_input_error(&["count", "--set", "novalue"], "KEY=VALUE");
-    assert_input_error(&["count", "--config", "/nonexistent/robot.toml"], "--config");
+    assert_input_error(
+        &["count", "--config", "/nonexistent/robot.toml"],
+        "--config",
+    );
     assert_input_error(&["search", "--top", "0"], "--top");
     assert_input_error(&["search", "--shard", "3/2"], "--shard");
     assert_input_error(&["search", "--shard", "x"], "--shard");
@@ -99,7 +131,8 @@ fn bad_arguments_exit_2_with_a_clear_message() {
 fn config_errors_name_key_and_line() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("bad.toml");
-    let text = cablespace_model_text().replace("drum_radius = 0.02", "drum_radius = 0.02\ndrum_radiu = 1.0");
+    let text = cablespace_model_text()
+        .replace("drum_radius = 0.02", "drum_radius = 0.02\ndrum_radiu = 1.0");
     std::fs::write(&path, text).unwrap();
     let o = cablespace(&["count", "--config", path.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2));
@@ -109,7 +142,9 @@ fn config_errors_name_key_and_line() {
 }
 
 fn cablespace_model_text() -> String {
-    cablespace::model::preset_text("ls2n-psw").unwrap().to_string()
+    cablespace::model::preset_text("ls2n-psw")
+        .unwrap()
+        .to_string()
 }
 
 #[test]
@@ -121,5 +156,8 @@ fn help_explains_the_physics_knobs() {
     }
     let o = cablespace(&["workspace", "--help"]);
     let h = stdout(&o);
-    assert!(h.contains("--mode") && h.contains("--divisions") && h.contains("W_SW"), "{h}");
+    assert!(
+        h.contains("--mode") && h.contains("--divisions") && h.contains("W_SW"),
+        "{h}"
+    );
 }

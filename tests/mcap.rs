@@ -15,28 +15,64 @@ fn entity<'a>(msg: &'a Value, id: &str) -> &'a Value {
 }
 
 fn point(v: &Value) -> [f64; 3] {
-    [v["x"].as_f64().unwrap(), v["y"].as_f64().unwrap(), v["z"].as_f64().unwrap()]
+    [
+        v["x"].as_f64().unwrap(),
+        v["y"].as_f64().unwrap(),
+        v["z"].as_f64().unwrap(),
+    ]
 }
 
 #[test]
 fn workspace_scene_matches_the_model() {
     let tmp = tempfile::tempdir().unwrap();
     let path = tmp.path().join("ws.mcap");
-    let o = cablespace(&["workspace", "24364", "--divisions", "4", "--mcap", path.to_str().unwrap(), "--out", tmp.path().join("ws.csv").to_str().unwrap()]);
+    let o = cablespace(&[
+        "workspace",
+        "24364",
+        "--divisions",
+        "4",
+        "--mcap",
+        path.to_str().unwrap(),
+        "--out",
+        tmp.path().join("ws.csv").to_str().unwrap(),
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let s = read_summary(&path).unwrap();
-    let schema_of = |t: &str| s.channel(t).map(|c| (c.schema_name.clone(), c.schema_encoding.clone(), c.message_count));
-    assert_eq!(schema_of("/tf"), Some(("foxglove.FrameTransform".into(), "jsonschema".into(), 1)));
-    assert_eq!(schema_of("/workspace"), Some(("foxglove.PointCloud".into(), "jsonschema".into(), 1)));
+    let schema_of = |t: &str| {
+        s.channel(t).map(|c| {
+            (
+                c.schema_name.clone(),
+                c.schema_encoding.clone(),
+                c.message_count,
+            )
+        })
+    };
+    assert_eq!(
+        schema_of("/tf"),
+        Some(("foxglove.FrameTransform".into(), "jsonschema".into(), 1))
+    );
+    assert_eq!(
+        schema_of("/workspace"),
+        Some(("foxglove.PointCloud".into(), "jsonschema".into(), 1))
+    );
     for t in ["/scene/frame", "/scene/plate", "/scene/cables"] {
-        assert_eq!(schema_of(t), Some(("foxglove.SceneUpdate".into(), "jsonschema".into(), 1)), "{t}");
+        assert_eq!(
+            schema_of(t),
+            Some(("foxglove.SceneUpdate".into(), "jsonschema".into(), 1)),
+            "{t}"
+        );
     }
     let robot = Robot::preset("ls2n-psw").unwrap();
     let frame = &read_json_messages(&path, "/scene/frame").unwrap()[0].value;
     for e in &robot.exits {
         let ent = entity(frame, &format!("exit/{}", e.name));
         let p = point(&ent["spheres"][0]["pose"]["position"]);
-        assert_eq!(p, [e.position.x, e.position.y, e.position.z], "exit {}", e.name);
+        assert_eq!(
+            p,
+            [e.position.x, e.position.y, e.position.z],
+            "exit {}",
+            e.name
+        );
     }
     // Cables: from the exit to p + R b of the arrangement's anchor, at the reference pose.
     let tf = &read_json_messages(&path, "/tf").unwrap()[0].value;
@@ -51,7 +87,10 @@ fn workspace_scene_matches_the_model() {
         let anchor = robot.anchor_world(arr.anchors[i], &nalgebra::Vector3::from(pose));
         let got = point(&pts[1]);
         for k in 0..3 {
-            assert!((got[k] - anchor[k]).abs() < 1e-12, "cable {name}: {got:?} vs {anchor}");
+            assert!(
+                (got[k] - anchor[k]).abs() < 1e-12,
+                "cable {name}: {got:?} vs {anchor}"
+            );
         }
     }
     // The point cloud has one point per grid point.
@@ -68,10 +107,24 @@ fn search_scenes_walk_down_the_ranking() {
     let path = tmp.path().join("top.mcap");
     let out = tmp.path().join("res");
     let o = cablespace(&[
-        "search", "--quiet", "--top", "3", "--divisions", "1", "--mode", "platform",
-        "--set", "cables.single_candidates=[\"R1\",\"R6\",\"R11\"]",
-        "--set", "workspace.min=[-1.0,-1.0,1.0]", "--set", "workspace.max=[1.0,1.0,3.0]",
-        "--out", out.to_str().unwrap(), "--mcap", path.to_str().unwrap(),
+        "search",
+        "--quiet",
+        "--top",
+        "3",
+        "--divisions",
+        "1",
+        "--mode",
+        "platform",
+        "--set",
+        "cables.single_candidates=[\"R1\",\"R6\",\"R11\"]",
+        "--set",
+        "workspace.min=[-1.0,-1.0,1.0]",
+        "--set",
+        "workspace.max=[1.0,1.0,3.0]",
+        "--out",
+        out.to_str().unwrap(),
+        "--mcap",
+        path.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let s = read_summary(&path).unwrap();
@@ -80,7 +133,11 @@ fn search_scenes_walk_down_the_ranking() {
     let ranking = read_json_messages(&path, "/ranking").unwrap();
     let csv = std::fs::read_to_string(out.join("ranking.csv")).unwrap();
     for (k, (m, line)) in ranking.iter().zip(csv.lines().skip(1)).enumerate() {
-        assert_eq!(m.log_time, (k as u64 + 1) * 1_000_000_000, "log time = rank seconds");
+        assert_eq!(
+            m.log_time,
+            (k as u64 + 1) * 1_000_000_000,
+            "log time = rank seconds"
+        );
         let id: u64 = line.split(',').nth(1).unwrap().parse().unwrap();
         assert_eq!(m.value["id"].as_u64(), Some(id));
         assert_eq!(m.value["rank"].as_u64(), Some(k as u64 + 1));

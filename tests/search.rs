@@ -36,11 +36,19 @@ fn ok(o: std::process::Output) {
 #[test]
 fn same_files_for_any_thread_count_and_top_k_is_the_head() {
     let tmp = tempfile::tempdir().unwrap();
-    let (a, b, c) = (tmp.path().join("t1"), tmp.path().join("t2"), tmp.path().join("top"));
+    let (a, b, c) = (
+        tmp.path().join("t1"),
+        tmp.path().join("t2"),
+        tmp.path().join("top"),
+    );
     ok(search(&a, &["--threads", "1"]));
     ok(search(&b, &["--threads", "2"]));
     for f in ["ranking.csv", "best_workspace.csv"] {
-        assert_eq!(read(a.join(f)), read(b.join(f)), "{f} differs between 1 and 2 threads");
+        assert_eq!(
+            read(a.join(f)),
+            read(b.join(f)),
+            "{f} differs between 1 and 2 threads"
+        );
     }
     let full = read(a.join("ranking.csv"));
     let lines: Vec<&str> = full.lines().collect();
@@ -54,17 +62,36 @@ fn same_files_for_any_thread_count_and_top_k_is_the_head() {
             (f[1].parse().unwrap(), f[4].parse().unwrap())
         })
         .collect();
-    assert!(rows.windows(2).all(|w| w[0].1 > w[1].1 || (w[0].1 == w[1].1 && w[0].0 < w[1].0)));
-    assert!(rows[0].1 > 0 && rows.last().unwrap().1 < rows[0].1, "a spread of N_S");
+    assert!(
+        rows.windows(2)
+            .all(|w| w[0].1 > w[1].1 || (w[0].1 == w[1].1 && w[0].0 < w[1].0))
+    );
+    assert!(
+        rows[0].1 > 0 && rows.last().unwrap().1 < rows[0].1,
+        "a spread of N_S"
+    );
     ok(search(&c, &["--top", "100"]));
     let top = read(c.join("ranking.csv"));
     let head: Vec<&str> = lines[..101].to_vec();
     assert_eq!(top.lines().collect::<Vec<_>>(), head);
-    assert_eq!(read(c.join("best_workspace.csv")), read(a.join("best_workspace.csv")));
+    assert_eq!(
+        read(c.join("best_workspace.csv")),
+        read(a.join("best_workspace.csv"))
+    );
     let s: serde_json::Value = serde_json::from_str(&read(c.join("summary.json"))).unwrap();
-    assert!(s["pruning"]["tests_saved"].as_u64().unwrap() > 0, "pruning saved work");
-    let n_feasible = read(a.join("best_workspace.csv")).lines().skip(1).filter(|l| l.split(',').nth(3) == Some("1")).count();
-    assert_eq!(n_feasible as u32, rows[0].1, "best_workspace.csv matches the ranking");
+    assert!(
+        s["pruning"]["tests_saved"].as_u64().unwrap() > 0,
+        "pruning saved work"
+    );
+    let n_feasible = read(a.join("best_workspace.csv"))
+        .lines()
+        .skip(1)
+        .filter(|l| l.split(',').nth(3) == Some("1"))
+        .count();
+    assert_eq!(
+        n_feasible as u32, rows[0].1,
+        "best_workspace.csv matches the ranking"
+    );
 }
 
 #[test]
@@ -86,7 +113,12 @@ fn merged_shards_equal_one_run() {
         assert_eq!(read(one.join(f)), read(merged.join(f)), "{f}");
     }
     // A missing shard is refused.
-    let o = cablespace(&["merge", tmp.path().join("m2").to_str().unwrap(), dirs[0].to_str().unwrap(), dirs[2].to_str().unwrap()]);
+    let o = cablespace(&[
+        "merge",
+        tmp.path().join("m2").to_str().unwrap(),
+        dirs[0].to_str().unwrap(),
+        dirs[2].to_str().unwrap(),
+    ]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("missing shards: 1/3"), "{}", stderr(&o));
 }
@@ -99,17 +131,28 @@ fn interrupted_search_resumes_to_the_same_files() {
     // Hybrid on 3×3×3 points: long enough to interrupt.
     let heavy = ["--mode", "hybrid", "--divisions", "2"];
     ok(search(&full, &heavy));
-    let mut args: Vec<String> = vec!["search".into(), "--out".into(), part.to_str().unwrap().into()];
+    let mut args: Vec<String> = vec![
+        "search".into(),
+        "--out".into(),
+        part.to_str().unwrap().into(),
+    ];
     args.extend(SMALL.iter().map(|s| s.to_string()));
     args.extend(heavy.iter().map(|s| s.to_string()));
-    args.extend(["--threads".into(), "1".into(), "--checkpoint-every".into(), "0.2".into()]);
+    args.extend([
+        "--threads".into(),
+        "1".into(),
+        "--checkpoint-every".into(),
+        "0.2".into(),
+    ]);
     let child = std::process::Command::new(env!("CARGO_BIN_EXE_cablespace"))
         .args(&args)
         .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
     std::thread::sleep(std::time::Duration::from_millis(700));
-    let _ = std::process::Command::new("kill").args(["-INT", &child.id().to_string()]).status();
+    let _ = std::process::Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status();
     let out = child.wait_with_output().unwrap();
     if out.status.code() == Some(130) {
         assert!(part.join("checkpoint.bin").exists());

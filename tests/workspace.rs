@@ -29,7 +29,9 @@ fn check(robot: &Robot, mode: Mode, ids: &[u64]) {
                     assert!(
                         (w.margin[i] - r.margin[i]).abs() < 1e-5 * scale,
                         "{}: margin {} vs {} at arrangement {id} point {i}",
-                        info.name, w.margin[i], r.margin[i]
+                        info.name,
+                        w.margin[i],
+                        r.margin[i]
                     );
                 }
             }
@@ -65,7 +67,8 @@ fn mu_zero_gives_an_almost_empty_hybrid_workspace() {
         .unwrap();
     let eval = Evaluator::new(&robot, Mode::Hybrid, &robot.workspace.grid, DEFAULT_TOL);
     let plat = Evaluator::new(&robot, Mode::Platform, &robot.workspace.grid, DEFAULT_TOL);
-    let mut algo = cablespace::feasibility::by_name(cablespace::feasibility::DEFAULT_ALGORITHM).unwrap();
+    let mut algo =
+        cablespace::feasibility::by_name(cablespace::feasibility::DEFAULT_ALGORITHM).unwrap();
     let mut hybrid_total = 0;
     let mut platform_total = 0;
     for id in [10, 20_000, 500_000, 1_200_000] {
@@ -80,7 +83,10 @@ fn mu_zero_gives_an_almost_empty_hybrid_workspace() {
         platform_total += p.n_feasible();
     }
     assert!(platform_total > 0);
-    assert!(hybrid_total * 20 < platform_total.max(20), "{hybrid_total} vs {platform_total}");
+    assert!(
+        hybrid_total * 20 < platform_total.max(20),
+        "{hybrid_total} vs {platform_total}"
+    );
 }
 
 #[test]

@@ -74,7 +74,13 @@ fn median(v: &mut [f64]) -> f64 {
     }
 }
 
-fn feasibility(samples: usize, config: &ConfigArgs, eval_args: &EvalArgs, seed: u64, json: bool) -> CmdResult {
+fn feasibility(
+    samples: usize,
+    config: &ConfigArgs,
+    eval_args: &EvalArgs,
+    seed: u64,
+    json: bool,
+) -> CmdResult {
     if samples == 0 {
         return Err(Failure::input("--samples: must be at least 1"));
     }
@@ -182,9 +188,15 @@ fn feasibility(samples: usize, config: &ConfigArgs, eval_args: &EvalArgs, seed: 
         }));
     }
     if ref_errors > 0 && !json {
-        eprintln!("reference: {ref_errors} solves gave no verdict (left out of the agreement counts); first: {}", first_error.unwrap_or_default());
+        eprintln!(
+            "reference: {ref_errors} solves gave no verdict (left out of the agreement counts); first: {}",
+            first_error.unwrap_or_default()
+        );
     }
-    let disagreements: u64 = results.iter().map(|r| r["disagree"].as_u64().unwrap_or(0)).sum();
+    let disagreements: u64 = results
+        .iter()
+        .map(|r| r["disagree"].as_u64().unwrap_or(0))
+        .sum();
     if json {
         let v = serde_json::json!({
             "samples": n_tests,
@@ -197,7 +209,15 @@ fn feasibility(samples: usize, config: &ConfigArgs, eval_args: &EvalArgs, seed: 
     } else {
         println!(
             "{:<16} {:>12} {:>14} {:>9} {:>9} {:>9} {:>10} {:>9} {:>9}",
-            "algorithm", "ns/test", "tests/s/core", "agree", "disagree", "boundary", "speedup", "feas.hit", "inf.hit"
+            "algorithm",
+            "ns/test",
+            "tests/s/core",
+            "agree",
+            "disagree",
+            "boundary",
+            "speedup",
+            "feas.hit",
+            "inf.hit"
         );
         for r in &results {
             println!(
@@ -237,7 +257,12 @@ fn agreement(cases: usize, seed: u64, json: bool) -> CmdResult {
         .into_par_iter()
         .map(|b| {
             let n = BLOCK.min(cases - b * BLOCK);
-            agreement_run(n, seed.wrapping_mul(1_000_003).wrapping_add(b as u64), &[], cablespace_feasibility::DEFAULT_TOL)
+            agreement_run(
+                n,
+                seed.wrapping_mul(1_000_003).wrapping_add(b as u64),
+                &[],
+                cablespace_feasibility::DEFAULT_TOL,
+            )
         })
         .collect::<Result<_, _>>()
         .map_err(|e| Failure::runtime(e.to_string()))?;
@@ -265,7 +290,11 @@ fn agreement(cases: usize, seed: u64, json: bool) -> CmdResult {
         }
     }
     let wall = start.elapsed().as_secs_f64();
-    let bad: u64 = total.algorithms.iter().map(|a| a.disagreements + a.nans + a.invalid_outputs).sum();
+    let bad: u64 = total
+        .algorithms
+        .iter()
+        .map(|a| a.disagreements + a.nans + a.invalid_outputs)
+        .sum();
     if json {
         let v = serde_json::json!({
             "cases": total.cases,
@@ -291,7 +320,9 @@ fn agreement(cases: usize, seed: u64, json: bool) -> CmdResult {
         println!("{:.1} s", wall);
     }
     if bad > 0 {
-        return Err(Failure::runtime(format!("{bad} disagreements, NaNs or invalid outputs")));
+        return Err(Failure::runtime(format!(
+            "{bad} disagreements, NaNs or invalid outputs"
+        )));
     }
     Ok(())
 }

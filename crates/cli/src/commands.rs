@@ -87,10 +87,16 @@ pub(crate) fn resolve(robot: &Robot, e: &EvalArgs) -> Result<(Mode, Grid, String
         grid = Grid::new(grid.min, grid.max, div)
             .map_err(|m| Failure::input(format!("--divisions: {m}")))?;
     }
-    let algorithm = e.algorithm.clone().unwrap_or_else(|| DEFAULT_ALGORITHM.to_string());
+    let algorithm = e
+        .algorithm
+        .clone()
+        .unwrap_or_else(|| DEFAULT_ALGORITHM.to_string());
     by_name(&algorithm).map_err(|err| Failure::input(format!("--algorithm: {err}")))?;
     if !(e.tol.is_finite() && e.tol >= 0.0) {
-        return Err(Failure::input(format!("--tol: must be a finite number ≥ 0, got {}", e.tol)));
+        return Err(Failure::input(format!(
+            "--tol: must be a finite number ≥ 0, got {}",
+            e.tol
+        )));
     }
     Ok((mode, grid, algorithm, e.tol))
 }
@@ -98,7 +104,9 @@ pub(crate) fn resolve(robot: &Robot, e: &EvalArgs) -> Result<(Mode, Grid, String
 pub(crate) fn parse_id(robot: &Robot, s: &str) -> Result<u64, Failure> {
     let n = robot.arrangements().count();
     let id: u64 = s.trim().parse().map_err(|_| {
-        Failure::input(format!("ID `{s}` is not a non-negative integer (0 ≤ ID < {n})"))
+        Failure::input(format!(
+            "ID `{s}` is not a non-negative integer (0 ≤ ID < {n})"
+        ))
     })?;
     if id >= n {
         return Err(Failure::input(format!(
@@ -138,7 +146,12 @@ pub fn preset(name: Option<&str>) -> CmdResult {
 pub fn count(args: &ConfigArgs) -> CmdResult {
     let robot = load_robot(args)?;
     let a = robot.arrangements();
-    let n_loop = robot.anchors.len() - robot.anchors.iter().filter(|x| x.role == cablespace_model::Role::Single).count();
+    let n_loop = robot.anchors.len()
+        - robot
+            .anchors
+            .iter()
+            .filter(|x| x.role == cablespace_model::Role::Single)
+            .count();
     println!("robot: {}", robot.name);
     println!("exits N_e: {}", robot.exits.len());
     println!(
@@ -195,7 +208,10 @@ pub fn arrangement(id: &str, args: &ConfigArgs, json: bool) -> CmdResult {
         );
         println!("cable  anchor  exit");
         for (n, (&a, &e)) in names.iter().zip(arr.anchors.iter().zip(&arr.exits)) {
-            println!("{n:<6} {:<7} {}", robot.anchors[a].name, robot.exits[e].name);
+            println!(
+                "{n:<6} {:<7} {}",
+                robot.anchors[a].name, robot.exits[e].name
+            );
         }
     }
     Ok(())
@@ -254,13 +270,14 @@ pub fn workspace(
         }
     };
     match out {
-        Some(path) => write_atomic(path, text.as_bytes()).map_err(|e| Failure::input(format!("--out: {e}")))?,
+        Some(path) => write_atomic(path, text.as_bytes())
+            .map_err(|e| Failure::input(format!("--out: {e}")))?,
         None => {
             let mut so = std::io::stdout().lock();
-            if let Err(e) = so.write_all(text.as_bytes()) {
-                if e.kind() != std::io::ErrorKind::BrokenPipe {
-                    return Err(Failure::runtime(format!("stdout: {e}")));
-                }
+            if let Err(e) = so.write_all(text.as_bytes())
+                && e.kind() != std::io::ErrorKind::BrokenPipe
+            {
+                return Err(Failure::runtime(format!("stdout: {e}")));
             }
         }
     }
@@ -287,21 +304,36 @@ fn files_err(e: FilesError) -> Failure {
 pub fn search(a: &SearchArgs) -> CmdResult {
     let robot = load_robot(&a.config)?;
     let (mode, grid, algorithm, tol) = resolve(&robot, &a.eval)?;
-    let top = a.top.as_deref().map(|s| positive_usize("--top", s)).transpose()?;
-    let threads = a.threads.as_deref().map(|s| positive_usize("--threads", s)).transpose()?;
+    let top = a
+        .top
+        .as_deref()
+        .map(|s| positive_usize("--top", s))
+        .transpose()?;
+    let threads = a
+        .threads
+        .as_deref()
+        .map(|s| positive_usize("--threads", s))
+        .transpose()?;
     let shard: Shard = match &a.shard {
-        Some(s) => s.parse().map_err(|m| Failure::input(format!("--shard: {m}")))?,
+        Some(s) => s
+            .parse()
+            .map_err(|m| Failure::input(format!("--shard: {m}")))?,
         None => Shard::default(),
     };
     if !(a.checkpoint_every.is_finite() && a.checkpoint_every > 0.0) {
-        return Err(Failure::input("--checkpoint-every: must be a positive number of seconds"));
+        return Err(Failure::input(
+            "--checkpoint-every: must be a positive number of seconds",
+        ));
     }
     let eval = Evaluator::new(&robot, mode, &grid, tol);
     let key = RunKey::new(&eval, &algorithm, top);
     let hash = key.hash();
     let resumed = files::prepare_dir(&a.out, &hash, shard, a.resume).map_err(files_err)?;
     if a.resume && resumed.is_none() {
-        eprintln!("{}: this search is already complete; nothing to resume", a.out.display());
+        eprintln!(
+            "{}: this search is already complete; nothing to resume",
+            a.out.display()
+        );
         return Ok(());
     }
     let total = robot.arrangements().count();
@@ -315,7 +347,8 @@ pub fn search(a: &SearchArgs) -> CmdResult {
     let bar = if a.quiet {
         ProgressBar::hidden()
     } else {
-        let b = ProgressBar::with_draw_target(Some(state.len()), ProgressDrawTarget::stderr_with_hz(4));
+        let b =
+            ProgressBar::with_draw_target(Some(state.len()), ProgressDrawTarget::stderr_with_hz(4));
         b.set_style(
             ProgressStyle::with_template(
                 "{spinner} [{elapsed_precise}] {bar:32} {pos}/{len} arrangements · {msg} · ETA {eta}",
@@ -329,10 +362,18 @@ pub fn search(a: &SearchArgs) -> CmdResult {
         eprintln!(
             "search: {} arrangements{} × {} points, mode {mode}, algorithm {algorithm}{}{}",
             state.len(),
-            if shard.count > 1 { format!(" (shard {shard} of {total})") } else { String::new() },
+            if shard.count > 1 {
+                format!(" (shard {shard} of {total})")
+            } else {
+                String::new()
+            },
             grid.len(),
             top.map_or(String::new(), |k| format!(", top {k}")),
-            if state.completed() > 0 { format!(", resuming at {}", state.completed()) } else { String::new() }
+            if state.completed() > 0 {
+                format!(", resuming at {}", state.completed())
+            } else {
+                String::new()
+            }
         );
     }
     let opts = SearchOptions {
@@ -351,10 +392,10 @@ pub fn search(a: &SearchArgs) -> CmdResult {
         true
     };
     let mut on_checkpoint = |s: &SearchState| {
-        if !s.is_complete() {
-            if let Err(e) = files::write_checkpoint(&ckpt_path, &hash, s) {
-                ckpt_error.get_or_insert(e);
-            }
+        if !s.is_complete()
+            && let Err(e) = files::write_checkpoint(&ckpt_path, &hash, s)
+        {
+            ckpt_error.get_or_insert(e);
         }
     };
     let run = cablespace_search::run(
@@ -382,12 +423,21 @@ pub fn search(a: &SearchArgs) -> CmdResult {
             run.state.len(),
             ckpt_path.display()
         );
-        return Err(Failure { code: 130, message: String::new() });
+        return Err(Failure {
+            code: 130,
+            message: String::new(),
+        });
     }
-    let ctx = ResultsContext { eval: &eval, key: &key, shard, run: &run };
+    let ctx = ResultsContext {
+        eval: &eval,
+        key: &key,
+        shard,
+        run: &run,
+    };
     let summary = files::write_results(&a.out, &ctx).map_err(files_err)?;
     if let Some(path) = &a.mcap {
-        let ranked = cablespace_search::ranking(&run.state, top.or(Some(crate::mcap_out::DEFAULT_MCAP_TOP)));
+        let ranked =
+            cablespace_search::ranking(&run.state, top.or(Some(crate::mcap_out::DEFAULT_MCAP_TOP)));
         crate::mcap_out::write_search_scenes(path, &eval, &algorithm, &ranked)?;
     }
     let tps = summary["tests_per_second"].as_f64().unwrap_or(0.0);
@@ -404,6 +454,11 @@ pub fn search(a: &SearchArgs) -> CmdResult {
 
 pub fn merge(out: &Path, dirs: &[PathBuf]) -> CmdResult {
     let summary = files::merge(out, dirs).map_err(files_err)?;
-    eprintln!("merged {} shards into {}: {}", dirs.len(), out.display(), files::final_line(&summary));
+    eprintln!(
+        "merged {} shards into {}: {}",
+        dirs.len(),
+        out.display(),
+        files::final_line(&summary)
+    );
     Ok(())
 }

@@ -31,7 +31,11 @@ pub fn scene(robot: &Robot, arr: &Arrangement, ws: &Workspace, label: String) ->
     Scene {
         frame_min: robot.frame_min.into(),
         frame_max: robot.frame_max.into(),
-        exits: robot.exits.iter().map(|e| (e.name.clone(), e.position.into())).collect(),
+        exits: robot
+            .exits
+            .iter()
+            .map(|e| (e.name.clone(), e.position.into()))
+            .collect(),
         plate_position: p.into(),
         plate_orientation: [q.i, q.j, q.k, q.w],
         anchors: robot
@@ -87,7 +91,8 @@ pub fn write_workspace_scene(
     let label = format!("id {id} · N_S {} · R_S {:.4}", ws.n_feasible(), ws.ratio());
     w.write_scene(&scene(robot, arr, ws, label), rank * 1_000_000_000)
         .map_err(|e| Failure::runtime(format!("--mcap: {e}")))?;
-    w.finish().map_err(|e| Failure::runtime(format!("--mcap: {e}")))
+    w.finish()
+        .map_err(|e| Failure::runtime(format!("--mcap: {e}")))
 }
 
 /// `search --mcap`: one scene per ranked arrangement at log time = rank (s), and the ranking
@@ -117,5 +122,6 @@ pub fn write_search_scenes(
         w.write_json("/ranking", &v, t)
             .map_err(|e| Failure::runtime(format!("--mcap: {e}")))?;
     }
-    w.finish().map_err(|e| Failure::runtime(format!("--mcap: {e}")))
+    w.finish()
+        .map_err(|e| Failure::runtime(format!("--mcap: {e}")))
 }

@@ -244,7 +244,10 @@ mod tests {
     #[test]
     fn permutation_rank_zero_is_identity() {
         assert_eq!(unrank_sequence(8, 8, 0), (0..8).collect::<Vec<_>>());
-        assert_eq!(unrank_sequence(8, 8, 40319), (0..8).rev().collect::<Vec<_>>());
+        assert_eq!(
+            unrank_sequence(8, 8, 40319),
+            (0..8).rev().collect::<Vec<_>>()
+        );
     }
 
     #[test]

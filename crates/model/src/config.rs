@@ -326,27 +326,27 @@ impl ConfigText {
         let mut message = e.message().trim().to_string();
         // serde says "missing field `x`": name the full key.
         let mut key = key.to_string();
-        if let Some(rest) = message.strip_prefix("missing field `") {
-            if let Some(field) = rest.strip_suffix('`') {
-                key = if key.is_empty() {
-                    field.to_string()
-                } else {
-                    format!("{key}.{field}")
-                };
-                message = "missing key".to_string();
-            }
+        if let Some(rest) = message.strip_prefix("missing field `")
+            && let Some(field) = rest.strip_suffix('`')
+        {
+            key = if key.is_empty() {
+                field.to_string()
+            } else {
+                format!("{key}.{field}")
+            };
+            message = "missing key".to_string();
         }
-        if let Some(rest) = message.strip_prefix("unknown field `") {
-            if let Some((field, expected)) = rest.split_once('`') {
-                key = if key.is_empty() {
-                    field.to_string()
-                } else if key.ends_with(field) {
-                    key
-                } else {
-                    format!("{key}.{field}")
-                };
-                message = format!("unknown key{}", expected.trim_start_matches(','));
-            }
+        if let Some(rest) = message.strip_prefix("unknown field `")
+            && let Some((field, expected)) = rest.split_once('`')
+        {
+            key = if key.is_empty() {
+                field.to_string()
+            } else if key.ends_with(field) {
+                key
+            } else {
+                format!("{key}.{field}")
+            };
+            message = format!("unknown key{}", expected.trim_start_matches(','));
         }
         let line = e
             .span()
@@ -431,11 +431,17 @@ fn set_in_table(
         table.insert(k, value);
         return Ok(());
     }
-    let item = table.get_mut(k).ok_or_else(|| format!("the config has no `{k}`"))?;
+    let item = table
+        .get_mut(k)
+        .ok_or_else(|| format!("the config has no `{k}`"))?;
     set_in_item(item, &segs[1..], value)
 }
 
-fn set_in_item(item: &mut toml_edit::Item, segs: &[Seg], value: toml_edit::Item) -> Result<(), String> {
+fn set_in_item(
+    item: &mut toml_edit::Item,
+    segs: &[Seg],
+    value: toml_edit::Item,
+) -> Result<(), String> {
     match (item, &segs[0]) {
         (toml_edit::Item::ArrayOfTables(a), Seg::Index(i)) => {
             let len = a.len();
@@ -464,6 +470,8 @@ fn set_in_item(item: &mut toml_edit::Item, segs: &[Seg], value: toml_edit::Item)
             Some(t) => set_in_table(t, segs, value),
             None => Err("not a table".into()),
         },
-        (_, Seg::Index(i)) => Err(format!("index {i} applied to something that is not an array")),
+        (_, Seg::Index(i)) => Err(format!(
+            "index {i} applied to something that is not an array"
+        )),
     }
 }

@@ -20,7 +20,11 @@ pub const MAX_GRID_POINTS: u64 = 50_000_000;
 impl Grid {
     /// A grid; refuses more than [`MAX_GRID_POINTS`] points.
     pub fn new(min: Vector3<f64>, max: Vector3<f64>, divisions: [u32; 3]) -> Result<Grid, String> {
-        let g = Grid { min, max, divisions };
+        let g = Grid {
+            min,
+            max,
+            divisions,
+        };
         let n = g.len_u64();
         if n > MAX_GRID_POINTS {
             return Err(format!(

@@ -11,4 +11,6 @@ pub mod robot;
 pub use arrangement::{Arrangement, Arrangements};
 pub use config::{ConfigError, Mode, Override, Role};
 pub use grid::{Grid, parse_divisions};
-pub use robot::{Anchor, DEFAULT_PRESET, Exit, PRESETS, Robot, Wrist, preset_text, rotation_zyx_deg};
+pub use robot::{
+    Anchor, DEFAULT_PRESET, Exit, PRESETS, Robot, Wrist, preset_text, rotation_zyx_deg,
+};

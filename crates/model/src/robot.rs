@@ -187,7 +187,10 @@ impl Robot {
         let finite3 = |key: &str, v: &[f64; 3]| -> Result<Vector3<f64>, ConfigError> {
             for (i, x) in v.iter().enumerate() {
                 if !x.is_finite() {
-                    return Err(e(key, format!("component {i} is {x}: numbers must be finite")));
+                    return Err(e(
+                        key,
+                        format!("component {i} is {x}: numbers must be finite"),
+                    ));
                 }
             }
             Ok(Vector3::from(*v))
@@ -217,7 +220,10 @@ impl Robot {
             if frame_min[k] >= frame_max[k] {
                 return Err(e(
                     "frame.max",
-                    format!("must exceed frame.min in every component (component {k}: {} ≤ {})", frame_max[k], frame_min[k]),
+                    format!(
+                        "must exceed frame.min in every component (component {k}: {} ≤ {})",
+                        frame_max[k], frame_min[k]
+                    ),
                 ));
             }
         }
@@ -244,7 +250,10 @@ impl Robot {
             return Err(e("platform.mass", format!("must be ≥ 0, got {mass}")));
         }
         let center_of_mass = finite3("platform.center_of_mass", &raw.platform.center_of_mass)?;
-        let zyx = finite3("platform.orientation_zyx_deg", &raw.platform.orientation_zyx_deg)?;
+        let zyx = finite3(
+            "platform.orientation_zyx_deg",
+            &raw.platform.orientation_zyx_deg,
+        )?;
         let rotation = rotation_zyx_deg([zyx[0], zyx[1], zyx[2]]);
 
         let mut anchors: Vec<Anchor> = Vec::with_capacity(raw.anchor.len());
@@ -265,7 +274,10 @@ impl Robot {
         }
         let find_anchor = |key: &str, name: &str| -> Result<usize, ConfigError> {
             anchors.iter().position(|a| a.name == name).ok_or_else(|| {
-                e(key, format!("unknown anchor `{name}` (anchors: {})", names(&anchors)))
+                e(
+                    key,
+                    format!("unknown anchor `{name}` (anchors: {})", names(&anchors)),
+                )
             })
         };
         if raw.loops.len() != 3 {
@@ -286,11 +298,16 @@ impl Robot {
                 if anchors[k].role != Role::Loop {
                     return Err(e(
                         &key,
-                        format!("strand `{name}` is a `single` anchor; loop strands must have role = \"loop\""),
+                        format!(
+                            "strand `{name}` is a `single` anchor; loop strands must have role = \"loop\""
+                        ),
                     ));
                 }
                 if loops.iter().flatten().any(|&o| o == k) || (s == 1 && pair[0] == k) {
-                    return Err(e(&key, format!("anchor `{name}` is used by two loop strands")));
+                    return Err(e(
+                        &key,
+                        format!("anchor `{name}` is used by two loop strands"),
+                    ));
                 }
                 pair[s] = k;
             }
@@ -300,14 +317,20 @@ impl Robot {
             if a.role == Role::Loop && !loops.iter().flatten().any(|&o| o == k) {
                 return Err(e(
                     &format!("anchor[{k}].role"),
-                    format!("anchor `{}` has role \"loop\" but no [[loop]] uses it", a.name),
+                    format!(
+                        "anchor `{}` has role \"loop\" but no [[loop]] uses it",
+                        a.name
+                    ),
                 ));
             }
         }
         let t_min = finite("cables.tension_min", raw.cables.tension_min)?;
         let t_max = finite("cables.tension_max", raw.cables.tension_max)?;
         if t_min < 0.0 {
-            return Err(e("cables.tension_min", format!("must be ≥ 0 (cables only pull), got {t_min}")));
+            return Err(e(
+                "cables.tension_min",
+                format!("must be ≥ 0 (cables only pull), got {t_min}"),
+            ));
         }
         if t_min >= t_max {
             return Err(e(
@@ -326,11 +349,16 @@ impl Robot {
                     if anchors[k].role != Role::Single {
                         return Err(e(
                             "cables.single_candidates",
-                            format!("`{name}` has role \"loop\"; single candidates must be `single` anchors"),
+                            format!(
+                                "`{name}` has role \"loop\"; single candidates must be `single` anchors"
+                            ),
                         ));
                     }
                     if v.contains(&k) {
-                        return Err(e("cables.single_candidates", format!("duplicate name `{name}`")));
+                        return Err(e(
+                            "cables.single_candidates",
+                            format!("duplicate name `{name}`"),
+                        ));
                     }
                     v.push(k);
                 }
@@ -468,7 +496,12 @@ impl Robot {
 
     /// Column of W_TP for a cable from exit `exit` to anchor `anchor` with the plate at `p`:
     /// `[u ; (R b) × u]`, u = (a − p − R b)/ℓ. `None` when ℓ < [`MIN_CABLE_LENGTH`].
-    pub fn cable_column(&self, exit: usize, anchor: usize, p: &Vector3<f64>) -> Option<Vector6<f64>> {
+    pub fn cable_column(
+        &self,
+        exit: usize,
+        anchor: usize,
+        p: &Vector3<f64>,
+    ) -> Option<Vector6<f64>> {
         let rb = self.rotation * self.anchors[anchor].position;
         let l = self.exits[exit].position - p - rb;
         let len = l.norm();
@@ -487,7 +520,7 @@ impl Robot {
         if loop_i >= self.loops.len() {
             return Vector3::zeros();
         }
-        let sign = if cable % 2 == 0 { 1.0 } else { -1.0 };
+        let sign = if cable.is_multiple_of(2) { 1.0 } else { -1.0 };
         let map = self.rotation * self.wrist.moment_map();
         map.column(loop_i) * (sign * self.wrist.drum_radius)
     }
@@ -528,7 +561,11 @@ fn check_name(ct: &ConfigText, key: &str, name: &str) -> Result<(), ConfigError>
 }
 
 fn names(anchors: &[Anchor]) -> String {
-    anchors.iter().map(|a| a.name.as_str()).collect::<Vec<_>>().join(", ")
+    anchors
+        .iter()
+        .map(|a| a.name.as_str())
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 /// R = Rz(yaw) Ry(pitch) Rx(roll), angles in degrees.

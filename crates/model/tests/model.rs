@@ -94,7 +94,10 @@ fn duplicate_and_unknown_names() {
     let e = err_of(default_text(), &["loop[1].strands=[\"R8\", \"R99\"]"]);
     assert_eq!(e.key, "loop[1].strands", "{e}");
     assert!(e.message.contains("R99"), "{e}");
-    let e = err_of(default_text(), &["cables.single_candidates=[\"R1\", \"Q7\"]"]);
+    let e = err_of(
+        default_text(),
+        &["cables.single_candidates=[\"R1\", \"Q7\"]"],
+    );
     assert_eq!(e.key, "cables.single_candidates");
     assert!(e.message.contains("Q7"));
 }
@@ -219,7 +222,8 @@ fn ata_matches_closed_form_for_any_alpha() {
     let ata = a.transpose() * a;
     let (s, c) = r.wrist.alpha.sin_cos();
     let rs2 = r.wrist.sphere_radius.powi(2);
-    let expected = Matrix3::from_diagonal(&Vector3::new(1.5 * c * c, 1.5 * c * c, 3.0 * s * s)) * rs2;
+    let expected =
+        Matrix3::from_diagonal(&Vector3::new(1.5 * c * c, 1.5 * c * c, 3.0 * s * s)) * rs2;
     assert!((ata - expected).norm() < 1e-12, "{ata} vs {expected}");
 }
 
@@ -251,7 +255,12 @@ fn one_column_by_hand() {
     let m = [0.2 * u[2] - 0.05 * u[1], 0.05 * u[0], -0.2 * u[0]];
     let expected = [u[0], u[1], u[2], m[0], m[1], m[2]];
     for i in 0..6 {
-        assert!((col[i] - expected[i]).abs() < 1e-12, "row {i}: {} vs {}", col[i], expected[i]);
+        assert!(
+            (col[i] - expected[i]).abs() < 1e-12,
+            "row {i}: {} vs {}",
+            col[i],
+            expected[i]
+        );
     }
     // Numerically: u = (0.5758577…, 0.5250467…, 0.6266687…).
     assert!((col[0] - 0.575_857_7).abs() < 1e-6);
@@ -264,7 +273,11 @@ fn gravity_wrench() {
     assert!((w[2] + 1.87 * 9.81).abs() < 1e-12);
     // c = (0, 0, -0.05) is on the gravity line: no moment.
     assert!(w.fixed_rows::<3>(3).norm() < 1e-12);
-    let r = Robot::from_toml_with(default_text(), &[set("platform.center_of_mass=[0.1, 0.0, 0.0]")]).unwrap();
+    let r = Robot::from_toml_with(
+        default_text(),
+        &[set("platform.center_of_mass=[0.1, 0.0, 0.0]")],
+    )
+    .unwrap();
     let w = r.gravity_wrench();
     // (0.1, 0, 0) × (0, 0, −m g) = (0, 0.1 m g, 0).
     assert!((w[4] - 0.1 * 1.87 * 9.81).abs() < 1e-12);
@@ -272,7 +285,11 @@ fn gravity_wrench() {
 
 #[test]
 fn jacobian_matches_finite_difference_of_contact_velocities() {
-    let r = Robot::from_toml_with(default_text(), &[set("wrist.beta_deg=12.0"), set("wrist.alpha_deg=40.0")]).unwrap();
+    let r = Robot::from_toml_with(
+        default_text(),
+        &[set("wrist.beta_deg=12.0"), set("wrist.alpha_deg=40.0")],
+    )
+    .unwrap();
     let w = &r.wrist;
     let j = w.j().unwrap();
     let phidot = Vector3::new(0.7, -1.3, 0.4);
@@ -285,14 +302,23 @@ fn jacobian_matches_finite_difference_of_contact_velocities() {
         let x = w.normal(i) * w.sphere_radius;
         let dx = rot * x - x;
         let dphi = w.drive(i).dot(&dx) / w.omniwheel_radius;
-        assert!((dphi / dt - phidot[i]).abs() < 1e-6, "wheel {i}: {} vs {}", dphi / dt, phidot[i]);
+        assert!(
+            (dphi / dt - phidot[i]).abs() < 1e-6,
+            "wheel {i}: {} vs {}",
+            dphi / dt,
+            phidot[i]
+        );
     }
 }
 
 #[test]
 fn wrist_columns_follow_virtual_work() {
     // W_SW = R (Aᵀ/r_o) W_c: the moment on the sphere is J⁻ᵀ τ.
-    let r = Robot::from_toml_with(default_text(), &[set("platform.orientation_zyx_deg=[30.0, 10.0, -5.0]")]).unwrap();
+    let r = Robot::from_toml_with(
+        default_text(),
+        &[set("platform.orientation_zyx_deg=[30.0, 10.0, -5.0]")],
+    )
+    .unwrap();
     let t = [3.0, 1.0, 7.0, 2.0, 4.0, 4.5, 9.0, 8.0];
     let mut m = Vector3::zeros();
     for (i, ti) in t.iter().enumerate() {
@@ -345,7 +371,10 @@ fn grid_order_and_ends() {
     assert_eq!(slice.len(), 15);
     assert!(slice.points().all(|p| p.y == g.min.y));
     assert_eq!(cablespace_model::parse_divisions("5").unwrap(), [5, 5, 5]);
-    assert_eq!(cablespace_model::parse_divisions("4,0,2").unwrap(), [4, 0, 2]);
+    assert_eq!(
+        cablespace_model::parse_divisions("4,0,2").unwrap(),
+        [4, 0, 2]
+    );
     assert!(cablespace_model::parse_divisions("-1").is_err());
     assert!(cablespace_model::parse_divisions("1,2").is_err());
     assert!(cablespace_model::parse_divisions("a,b,c").is_err());
@@ -368,11 +397,18 @@ fn arrangement_zero_and_last() {
     let r = default_robot();
     let a = r.arrangement(0).unwrap();
     assert_eq!(a.exits, (0..8).collect::<Vec<_>>());
-    let names: Vec<&str> = a.anchors.iter().map(|&k| r.anchors[k].name.as_str()).collect();
+    let names: Vec<&str> = a
+        .anchors
+        .iter()
+        .map(|&k| r.anchors[k].name.as_str())
+        .collect();
     assert_eq!(names, ["R3", "R4", "R8", "R9", "R13", "R14", "R1", "R2"]);
     let last = r.arrangement(1_451_519).unwrap();
     assert_eq!(last.exits, (0..8).rev().collect::<Vec<_>>());
-    let names: Vec<&str> = last.anchors[6..].iter().map(|&k| r.anchors[k].name.as_str()).collect();
+    let names: Vec<&str> = last.anchors[6..]
+        .iter()
+        .map(|&k| r.anchors[k].name.as_str())
+        .collect();
     assert_eq!(names, ["R12", "R15"]);
     assert!(r.arrangement(1_451_520).is_err());
 }

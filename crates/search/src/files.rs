@@ -113,17 +113,19 @@ pub fn prepare_dir(
     std::fs::create_dir_all(dir).map_err(|e| derr(format!("cannot create the directory: {e}")))?;
     // Writable?
     let probe = dir.join(format!(".cablespace-probe-{}", std::process::id()));
-    std::fs::write(&probe, b"")
-        .map_err(|e| derr(format!("cannot write in the directory: {e}")))?;
+    std::fs::write(&probe, b"").map_err(|e| derr(format!("cannot write in the directory: {e}")))?;
     let _ = std::fs::remove_file(&probe);
 
     let summary = dir.join(SUMMARY);
     let checkpoint = dir.join(CHECKPOINT);
     let mut summary_hash = None;
     if summary.exists() {
-        let text = std::fs::read_to_string(&summary).map_err(|e| derr(format!("cannot read {SUMMARY}: {e}")))?;
+        let text = std::fs::read_to_string(&summary)
+            .map_err(|e| derr(format!("cannot read {SUMMARY}: {e}")))?;
         let v: serde_json::Value = serde_json::from_str(&text).map_err(|_| {
-            derr(format!("holds a {SUMMARY} that is not cablespace's; choose another --out"))
+            derr(format!(
+                "holds a {SUMMARY} that is not cablespace's; choose another --out"
+            ))
         })?;
         let h = v["run"]["hash"].as_str().map(str::to_string);
         let s = v["run"]["shard"].as_str().map(str::to_string);
@@ -160,7 +162,9 @@ pub fn prepare_dir(
         return Ok(Some(state));
     }
     if resume && summary_hash.is_none() {
-        return Err(derr("--resume: there is no checkpoint of this search here".into()));
+        return Err(derr(
+            "--resume: there is no checkpoint of this search here".into(),
+        ));
     }
     Ok(None)
 }
@@ -194,7 +198,9 @@ pub fn read_checkpoint(path: &Path, hash: &str) -> Result<SearchState, FilesErro
     let b = std::fs::read(path).map_err(|e| corrupt(&format!("cannot read: {e}")))?;
     let mut pos = 0usize;
     let mut take = |n: usize| -> Result<&[u8], FilesError> {
-        let s = b.get(pos..pos + n).ok_or_else(|| corrupt("truncated checkpoint"))?;
+        let s = b
+            .get(pos..pos + n)
+            .ok_or_else(|| corrupt("truncated checkpoint"))?;
         pos += n;
         Ok(s)
     };
@@ -274,7 +280,11 @@ pub fn ranking_rows(robot: &Robot, rows: &[(u64, u32)], points: usize) -> Vec<Ra
                     .iter()
                     .map(|&k| robot.anchors[k].name.clone())
                     .collect(),
-                exits: arr.exits.iter().map(|&e| robot.exits[e].name.clone()).collect(),
+                exits: arr
+                    .exits
+                    .iter()
+                    .map(|&e| robot.exits[e].name.clone())
+                    .collect(),
                 n_feasible: n,
                 ratio: n as f64 / points as f64,
             }
@@ -323,7 +333,10 @@ pub fn parse_ranking(path: &Path) -> Result<Vec<RankingRow>, FilesError> {
                 return Err(bad());
             }
             let words = |s: &str| -> Vec<String> {
-                s.split(' ').filter(|w| !w.is_empty()).map(str::to_string).collect()
+                s.split(' ')
+                    .filter(|w| !w.is_empty())
+                    .map(str::to_string)
+                    .collect()
             };
             Ok(RankingRow {
                 rank: f[0].parse().map_err(|_| bad())?,
@@ -375,7 +388,10 @@ pub fn best_workspace(eval: &Evaluator, algorithm: &str, id: u64) -> Result<Work
 
 /// Writes `ranking.csv`, `best_workspace.csv`, `summary.json` into `dir` and removes the
 /// checkpoint. Returns the summary.
-pub fn write_results(dir: &Path, ctx: &ResultsContext<'_>) -> Result<serde_json::Value, FilesError> {
+pub fn write_results(
+    dir: &Path,
+    ctx: &ResultsContext<'_>,
+) -> Result<serde_json::Value, FilesError> {
     let eval = ctx.eval;
     let robot = eval.robot();
     let state = &ctx.run.state;
@@ -492,8 +508,22 @@ pub fn final_line(summary: &serde_json::Value) -> String {
         Some(b) => format!(
             "best arrangement {} (singles {}; exits {}): N_S = {}, R_S = {:.4}",
             b["id"],
-            b["singles"].as_array().map(|a| a.iter().filter_map(|v| v.as_str()).collect::<Vec<_>>().join(" ")).unwrap_or_default(),
-            b["exits"].as_array().map(|a| a.iter().filter_map(|v| v.as_str()).collect::<Vec<_>>().join(" ")).unwrap_or_default(),
+            b["singles"]
+                .as_array()
+                .map(|a| a
+                    .iter()
+                    .filter_map(|v| v.as_str())
+                    .collect::<Vec<_>>()
+                    .join(" "))
+                .unwrap_or_default(),
+            b["exits"]
+                .as_array()
+                .map(|a| a
+                    .iter()
+                    .filter_map(|v| v.as_str())
+                    .collect::<Vec<_>>()
+                    .join(" "))
+                .unwrap_or_default(),
             b["n_feasible"],
             b["ratio"].as_f64().unwrap_or(0.0)
         ),
@@ -517,47 +547,75 @@ pub fn merge(out: &Path, dirs: &[PathBuf]) -> Result<serde_json::Value, FilesErr
             path: d.clone(),
             reason: format!("no {SUMMARY} of a finished shard ({e})"),
         })?;
-        let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| FilesError::Corrupt {
-            path: p.clone(),
-            reason: e.to_string(),
-        })?;
+        let v: serde_json::Value =
+            serde_json::from_str(&text).map_err(|e| FilesError::Corrupt {
+                path: p.clone(),
+                reason: e.to_string(),
+            })?;
         summaries.push(v);
     }
-    let hash = summaries[0]["run"]["hash"].as_str().unwrap_or("").to_string();
+    let hash = summaries[0]["run"]["hash"]
+        .as_str()
+        .unwrap_or("")
+        .to_string();
     let mut seen: Vec<Option<usize>> = Vec::new();
     let mut count_n = 0u32;
     for (i, (d, s)) in dirs.iter().zip(&summaries).enumerate() {
         if s["run"]["hash"].as_str() != Some(hash.as_str()) {
             return Err(FilesError::Dir {
                 path: d.clone(),
-                reason: format!("a shard of another search (run hash differs from {})", dirs[0].display()),
+                reason: format!(
+                    "a shard of another search (run hash differs from {})",
+                    dirs[0].display()
+                ),
             });
         }
         let shard: Shard = s["run"]["shard"]
             .as_str()
             .and_then(|t| t.parse().ok())
-            .ok_or_else(|| FilesError::Corrupt { path: d.join(SUMMARY), reason: "no shard".into() })?;
+            .ok_or_else(|| FilesError::Corrupt {
+                path: d.join(SUMMARY),
+                reason: "no shard".into(),
+            })?;
         if seen.is_empty() {
             count_n = shard.count;
             seen = vec![None; shard.count as usize];
         }
         if shard.count != count_n {
-            return Err(FilesError::Dir { path: d.clone(), reason: format!("shard {shard} does not belong to a split in {count_n}") });
+            return Err(FilesError::Dir {
+                path: d.clone(),
+                reason: format!("shard {shard} does not belong to a split in {count_n}"),
+            });
         }
         if let Some(prev) = seen[shard.index as usize] {
-            return Err(FilesError::Dir { path: d.clone(), reason: format!("shard {shard} given twice (also {})", dirs[prev].display()) });
+            return Err(FilesError::Dir {
+                path: d.clone(),
+                reason: format!("shard {shard} given twice (also {})", dirs[prev].display()),
+            });
         }
         seen[shard.index as usize] = Some(i);
     }
-    let missing: Vec<String> = seen.iter().enumerate().filter(|(_, s)| s.is_none()).map(|(i, _)| format!("{i}/{count_n}")).collect();
+    let missing: Vec<String> = seen
+        .iter()
+        .enumerate()
+        .filter(|(_, s)| s.is_none())
+        .map(|(i, _)| format!("{i}/{count_n}"))
+        .collect();
     if !missing.is_empty() {
-        return Err(FilesError::Dir { path: out.to_path_buf(), reason: format!("missing shards: {}", missing.join(", ")) });
+        return Err(FilesError::Dir {
+            path: out.to_path_buf(),
+            reason: format!("missing shards: {}", missing.join(", ")),
+        });
     }
     let mut rows: Vec<(RankingRow, usize)> = Vec::new();
     for (i, d) in dirs.iter().enumerate() {
         rows.extend(parse_ranking(&d.join(RANKING))?.into_iter().map(|r| (r, i)));
     }
-    rows.sort_by(|a, b| b.0.n_feasible.cmp(&a.0.n_feasible).then(a.0.id.cmp(&b.0.id)));
+    rows.sort_by(|a, b| {
+        b.0.n_feasible
+            .cmp(&a.0.n_feasible)
+            .then(a.0.id.cmp(&b.0.id))
+    });
     let top = summaries[0]["top"].as_u64().map(|k| k as usize);
     if let Some(k) = top {
         rows.truncate(k);
@@ -565,24 +623,37 @@ pub fn merge(out: &Path, dirs: &[PathBuf]) -> Result<serde_json::Value, FilesErr
     for (r, (row, _)) in rows.iter_mut().enumerate() {
         row.rank = r as u64 + 1;
     }
-    std::fs::create_dir_all(out).map_err(|e| FilesError::Dir { path: out.to_path_buf(), reason: format!("cannot create: {e}") })?;
+    std::fs::create_dir_all(out).map_err(|e| FilesError::Dir {
+        path: out.to_path_buf(),
+        reason: format!("cannot create: {e}"),
+    })?;
     if out.join(SUMMARY).exists() || out.join(RANKING).exists() {
         if let Ok(text) = std::fs::read_to_string(out.join(SUMMARY)) {
             let v: serde_json::Value = serde_json::from_str(&text).unwrap_or_default();
-            if v["run"]["hash"].as_str() != Some(hash.as_str()) || v["run"]["shard"].as_str() != Some("0/1") {
-                return Err(FilesError::Dir { path: out.to_path_buf(), reason: "holds other results; nothing was overwritten: choose another OUT".into() });
+            if v["run"]["hash"].as_str() != Some(hash.as_str())
+                || v["run"]["shard"].as_str() != Some("0/1")
+            {
+                return Err(FilesError::Dir {
+                    path: out.to_path_buf(),
+                    reason: "holds other results; nothing was overwritten: choose another OUT"
+                        .into(),
+                });
             }
         } else {
-            return Err(FilesError::Dir { path: out.to_path_buf(), reason: "holds results of unknown origin; nothing was overwritten".into() });
+            return Err(FilesError::Dir {
+                path: out.to_path_buf(),
+                reason: "holds results of unknown origin; nothing was overwritten".into(),
+            });
         }
     }
     let plain: Vec<RankingRow> = rows.iter().map(|(r, _)| r.clone()).collect();
     write_atomic(out.join(RANKING), ranking_csv(&plain).as_bytes())?;
     if let Some((best, from)) = rows.first() {
-        let bytes = std::fs::read(dirs[*from].join(BEST_WORKSPACE)).map_err(|e| FilesError::Dir {
-            path: dirs[*from].clone(),
-            reason: format!("no {BEST_WORKSPACE} for best arrangement {} ({e})", best.id),
-        })?;
+        let bytes =
+            std::fs::read(dirs[*from].join(BEST_WORKSPACE)).map_err(|e| FilesError::Dir {
+                path: dirs[*from].clone(),
+                reason: format!("no {BEST_WORKSPACE} for best arrangement {} ({e})", best.id),
+            })?;
         write_atomic(out.join(BEST_WORKSPACE), &bytes)?;
     }
     // Summary: the first shard's, with counts summed.
@@ -591,22 +662,46 @@ pub fn merge(out: &Path, dirs: &[PathBuf]) -> Result<serde_json::Value, FilesErr
         summaries.iter().map(|s| f(s).as_u64().unwrap_or(0)).sum()
     };
     merged["run"]["shard"] = json!("0/1");
-    merged["run"]["merged_from"] = json!(dirs.iter().map(|d| d.display().to_string()).collect::<Vec<_>>());
-    merged["counts"]["arrangements_in_shard"] = json!(sum(&|s| &s["counts"]["arrangements_in_shard"]));
+    merged["run"]["merged_from"] = json!(
+        dirs.iter()
+            .map(|d| d.display().to_string())
+            .collect::<Vec<_>>()
+    );
+    merged["counts"]["arrangements_in_shard"] =
+        json!(sum(&|s| &s["counts"]["arrangements_in_shard"]));
     merged["counts"]["evaluated"] = json!(sum(&|s| &s["counts"]["evaluated"]));
     merged["counts"]["pruned"] = json!(sum(&|s| &s["counts"]["pruned"]));
     merged["counts"]["ranked"] = json!(plain.len());
     merged["tests"] = json!(sum(&|s| &s["tests"]));
-    let wall: f64 = summaries.iter().map(|s| s["wall_time_s"].as_f64().unwrap_or(0.0)).sum();
+    let wall: f64 = summaries
+        .iter()
+        .map(|s| s["wall_time_s"].as_f64().unwrap_or(0.0))
+        .sum();
     merged["wall_time_s"] = json!(wall);
     merged["wall_time_note"] = json!("sum over the shards");
-    merged["tests_per_second"] = json!(if wall > 0.0 { merged["tests"].as_f64().unwrap_or(0.0) / wall } else { 0.0 });
+    merged["tests_per_second"] = json!(if wall > 0.0 {
+        merged["tests"].as_f64().unwrap_or(0.0) / wall
+    } else {
+        0.0
+    });
     for k in ["tests_without_pruning", "tests_made", "tests_saved"] {
         merged["pruning"][k] = json!(sum(&|s| &s["pruning"][k]));
     }
-    let without = merged["pruning"]["tests_without_pruning"].as_f64().unwrap_or(0.0);
-    merged["pruning"]["fraction_saved"] = json!(if without > 0.0 { merged["pruning"]["tests_saved"].as_f64().unwrap_or(0.0) / without } else { 0.0 });
-    for k in ["tests", "feasible_hits", "infeasible_hits", "full_solves", "fallbacks"] {
+    let without = merged["pruning"]["tests_without_pruning"]
+        .as_f64()
+        .unwrap_or(0.0);
+    merged["pruning"]["fraction_saved"] = json!(if without > 0.0 {
+        merged["pruning"]["tests_saved"].as_f64().unwrap_or(0.0) / without
+    } else {
+        0.0
+    });
+    for k in [
+        "tests",
+        "feasible_hits",
+        "infeasible_hits",
+        "full_solves",
+        "fallbacks",
+    ] {
         merged["certificates_this_run"][k] = json!(sum(&|s| &s["certificates_this_run"][k]));
     }
     let mut hist = vec![0u64; 20];
@@ -622,13 +717,20 @@ pub fn merge(out: &Path, dirs: &[PathBuf]) -> Result<serde_json::Value, FilesErr
         Some((_, from)) => summaries[*from]["best"].clone(),
         None => serde_json::Value::Null,
     };
-    write_atomic(out.join(SUMMARY), (serde_json::to_string_pretty(&merged).expect("json") + "\n").as_bytes())?;
+    write_atomic(
+        out.join(SUMMARY),
+        (serde_json::to_string_pretty(&merged).expect("json") + "\n").as_bytes(),
+    )?;
     Ok(merged)
 }
 
 /// Ids of a shard, in evaluation order (for tests and tools).
 pub fn shard_ids(total: u64, shard: Shard) -> Vec<u64> {
-    shard.chunks(total).into_iter().flat_map(|c| chunk_ids(c, total)).collect()
+    shard
+        .chunks(total)
+        .into_iter()
+        .flat_map(|c| chunk_ids(c, total))
+        .collect()
 }
 
 /// A no-op progress callback.

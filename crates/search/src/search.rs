@@ -9,8 +9,8 @@
 use crate::eval::{Evaluation, Evaluator};
 use cablespace_feasibility::{FeasibilityError, Stats, by_name};
 use rayon::prelude::*;
-use std::collections::BinaryHeap;
 use std::cmp::Reverse;
+use std::collections::BinaryHeap;
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, Ordering};
 use std::time::{Duration, Instant};
@@ -98,7 +98,10 @@ impl SearchState {
     /// A fresh state.
     pub fn new(total: u64, shard: Shard) -> SearchState {
         let chunks = shard.chunks(total);
-        let n: u64 = chunks.iter().map(|&c| chunk_ids(c, total).count() as u64).sum();
+        let n: u64 = chunks
+            .iter()
+            .map(|&c| chunk_ids(c, total).count() as u64)
+            .sum();
         SearchState {
             total,
             shard,
@@ -146,16 +149,18 @@ impl SearchState {
     pub fn evaluated(&self) -> impl Iterator<Item = (u64, u32)> + '_ {
         let total = self.total;
         let mut k = 0usize;
-        self.chunks.iter().flat_map(move |&c| {
-            let ids = chunk_ids(c, total);
-            let start = k;
-            k += ids.clone().count();
-            ids.enumerate().map(move |(j, id)| (id, start + j))
-        })
-        .filter_map(|(id, idx)| {
-            let c = self.counts[idx];
-            (c != PRUNED && c != PENDING).then_some((id, c))
-        })
+        self.chunks
+            .iter()
+            .flat_map(move |&c| {
+                let ids = chunk_ids(c, total);
+                let start = k;
+                k += ids.clone().count();
+                ids.enumerate().map(move |(j, id)| (id, start + j))
+            })
+            .filter_map(|(id, idx)| {
+                let c = self.counts[idx];
+                (c != PRUNED && c != PENDING).then_some((id, c))
+            })
     }
 }
 
@@ -240,11 +245,11 @@ impl TopK {
     fn push(&mut self, c: u32) -> Option<u32> {
         if self.heap.len() < self.k {
             self.heap.push(Reverse(c));
-        } else if let Some(&Reverse(min)) = self.heap.peek() {
-            if c > min {
-                self.heap.pop();
-                self.heap.push(Reverse(c));
-            }
+        } else if let Some(&Reverse(min)) = self.heap.peek()
+            && c > min
+        {
+            self.heap.pop();
+            self.heap.push(Reverse(c));
         }
         (self.heap.len() == self.k).then(|| self.heap.peek().map_or(0, |r| r.0))
     }
@@ -262,9 +267,9 @@ pub fn run(
     if opts.top == Some(0) {
         return Err(SearchError::Options("--top must be at least 1".into()));
     }
-    let threads = opts.threads.unwrap_or_else(|| {
-        std::thread::available_parallelism().map_or(1, |n| n.get())
-    });
+    let threads = opts
+        .threads
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
@@ -279,12 +284,16 @@ pub fn run(
     let done: Vec<AtomicBool> = state.done.iter().map(|&d| AtomicBool::new(d)).collect();
     let threshold = AtomicU32::new(0);
     let topk = opts.top.map(|k| {
-        let mut t = TopK { k, heap: BinaryHeap::new() };
+        let mut t = TopK {
+            k,
+            heap: BinaryHeap::new(),
+        };
         for &c in &state.counts {
-            if c != PRUNED && c != PENDING {
-                if let Some(th) = t.push(c) {
-                    threshold.store(th, Ordering::Relaxed);
-                }
+            if c != PRUNED
+                && c != PENDING
+                && let Some(th) = t.push(c)
+            {
+                threshold.store(th, Ordering::Relaxed);
             }
         }
         Mutex::new(t)
@@ -296,7 +305,9 @@ pub fn run(
     let failure: Mutex<Option<SearchError>> = Mutex::new(None);
     let stop = AtomicBool::new(false);
     let finished = AtomicBool::new(false);
-    let pending: Vec<usize> = (0..state.chunks.len()).filter(|&i| !state.done[i]).collect();
+    let pending: Vec<usize> = (0..state.chunks.len())
+        .filter(|&i| !state.done[i])
+        .collect();
     let already = state.completed();
     let start = Instant::now();
     let earlier_elapsed = state.elapsed;
@@ -335,7 +346,8 @@ pub fn run(
                         let mut local_tests = 0u64;
                         let mut local_saved = 0u64;
                         for (j, id) in chunk_ids(c, total).enumerate() {
-                            if hooks.cancel.load(Ordering::Relaxed) || stop.load(Ordering::Relaxed) {
+                            if hooks.cancel.load(Ordering::Relaxed) || stop.load(Ordering::Relaxed)
+                            {
                                 return;
                             }
                             let arr = robot.arrangement(id).expect("id in range");
@@ -353,12 +365,11 @@ pub fn run(
                             local_saved += points - ev.tested as u64;
                             let value = if ev.pruned { PRUNED } else { ev.n_feasible };
                             counts[offsets[ci] + j].store(value, Ordering::Relaxed);
-                            if !ev.pruned {
-                                if let Some(t) = &topk {
-                                    if let Some(th) = t.lock().unwrap().push(ev.n_feasible) {
-                                        threshold.fetch_max(th, Ordering::Relaxed);
-                                    }
-                                }
+                            if !ev.pruned
+                                && let Some(t) = &topk
+                                && let Some(th) = t.lock().unwrap().push(ev.n_feasible)
+                            {
+                                threshold.fetch_max(th, Ordering::Relaxed);
                             }
                         }
                         done[ci].store(true, Ordering::Release);
@@ -392,7 +403,9 @@ pub fn run(
             if !keep {
                 hooks.cancel.store(true, Ordering::Relaxed);
             }
-            if last_checkpoint.elapsed() >= opts.checkpoint_every && !finished.load(Ordering::Acquire) {
+            if last_checkpoint.elapsed() >= opts.checkpoint_every
+                && !finished.load(Ordering::Acquire)
+            {
                 snapshot(&mut scratch, start.elapsed().as_secs_f64());
                 (hooks.checkpoint)(&scratch);
                 last_checkpoint = Instant::now();

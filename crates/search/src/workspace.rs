@@ -55,7 +55,11 @@ pub fn workspace(
             let counts = algo.counts(&p, eval.tol())?;
             let margin = algo.margin(&p)?;
             ws.feasible.push(counts);
-            ws.margin.push(if margin.is_nan() { f64::NEG_INFINITY } else { margin });
+            ws.margin.push(if margin.is_nan() {
+                f64::NEG_INFINITY
+            } else {
+                margin
+            });
         } else {
             ws.feasible.push(false);
             ws.margin.push(f64::NEG_INFINITY);
