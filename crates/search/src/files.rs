@@ -292,6 +292,47 @@ pub fn ranking_rows(robot: &Robot, rows: &[(u64, u32)], points: usize) -> Vec<Ra
         .collect()
 }
 
+/// Writes `ranking.csv` for `ranked` ((id, N_S) in order) atomically, row by row: the full
+/// ranking of 1.45 M arrangements never sits in memory as text or as [`RankingRow`]s.
+pub fn write_ranking(
+    path: &Path,
+    robot: &Robot,
+    ranked: &[(u64, u32)],
+    points: usize,
+) -> Result<(), FilesError> {
+    use std::io::Write;
+    let mut f = cablespace_output::atomic::AtomicFile::create(path)?;
+    let io = |f: &cablespace_output::atomic::AtomicFile, e| FilesError::Output(f.error(e));
+    let mut line = String::with_capacity(128);
+    let n_loop_cables = 2 * robot.loops.len();
+    writeln!(f, "{RANKING_HEADER}").map_err(|e| io(&f, e))?;
+    for (r, &(id, n)) in ranked.iter().enumerate() {
+        let arr = robot.arrangement(id).expect("id in range");
+        line.clear();
+        use std::fmt::Write as _;
+        let _ = write!(line, "{},{id},", r + 1);
+        for (k, &a) in arr.anchors[n_loop_cables..].iter().enumerate() {
+            if k > 0 {
+                line.push(' ');
+            }
+            line.push_str(&robot.anchors[a].name);
+        }
+        line.push(',');
+        for (k, &e) in arr.exits.iter().enumerate() {
+            if k > 0 {
+                line.push(' ');
+            }
+            line.push_str(&robot.exits[e].name);
+        }
+        let _ = write!(line, ",{n},");
+        line.push_str(&fmt_f64(n as f64 / points as f64).expect("ratio is finite"));
+        line.push('\n');
+        f.write_all(line.as_bytes()).map_err(|e| io(&f, e))?;
+    }
+    f.commit()?;
+    Ok(())
+}
+
 /// `ranking.csv` text.
 pub fn ranking_csv(rows: &[RankingRow]) -> String {
     let mut s = String::with_capacity(rows.len() * 64 + 64);
@@ -311,43 +352,6 @@ pub fn ranking_csv(rows: &[RankingRow]) -> String {
         );
     }
     s
-}
-
-/// Parses `ranking.csv`.
-pub fn parse_ranking(path: &Path) -> Result<Vec<RankingRow>, FilesError> {
-    let corrupt = |reason: String| FilesError::Corrupt {
-        path: path.to_path_buf(),
-        reason,
-    };
-    let text = std::fs::read_to_string(path).map_err(|e| corrupt(format!("cannot read: {e}")))?;
-    let mut lines = text.lines();
-    if lines.next() != Some(RANKING_HEADER) {
-        return Err(corrupt(format!("first line is not `{RANKING_HEADER}`")));
-    }
-    lines
-        .enumerate()
-        .map(|(i, l)| {
-            let f: Vec<&str> = l.split(',').collect();
-            let bad = || corrupt(format!("line {}: malformed row", i + 2));
-            if f.len() != 6 {
-                return Err(bad());
-            }
-            let words = |s: &str| -> Vec<String> {
-                s.split(' ')
-                    .filter(|w| !w.is_empty())
-                    .map(str::to_string)
-                    .collect()
-            };
-            Ok(RankingRow {
-                rank: f[0].parse().map_err(|_| bad())?,
-                id: f[1].parse().map_err(|_| bad())?,
-                singles: words(f[2]),
-                exits: words(f[3]),
-                n_feasible: f[4].parse().map_err(|_| bad())?,
-                ratio: f[5].parse().map_err(|_| bad())?,
-            })
-        })
-        .collect()
 }
 
 /// Histogram of R_S in 20 bins of width 0.05 (the last bin includes 1).
@@ -397,8 +401,9 @@ pub fn write_results(
     let state = &ctx.run.state;
     let points = eval.grid().len();
     let ranked = ranking(state, ctx.key.top);
-    let rows = ranking_rows(robot, &ranked, points);
-    write_atomic(dir.join(RANKING), ranking_csv(&rows).as_bytes())?;
+    write_ranking(&dir.join(RANKING), robot, &ranked, points)?;
+    // Only the best row is needed as a struct (summary, best workspace).
+    let rows = ranking_rows(robot, &ranked[..ranked.len().min(1)], points);
     let best_ws = match rows.first() {
         Some(best) => {
             let ws = best_workspace(eval, &ctx.key.algorithm, best.id)?;
@@ -416,7 +421,14 @@ pub fn write_results(
     };
     let evaluated: Vec<u32> = state.evaluated().map(|(_, n)| n).collect();
     let pruned = state.len() - evaluated.len() as u64;
-    let summary = summary_json(ctx, &rows, &evaluated, pruned, best_ws.as_ref());
+    let summary = summary_json(
+        ctx,
+        ranked.len(),
+        &rows,
+        &evaluated,
+        pruned,
+        best_ws.as_ref(),
+    );
     write_atomic(
         dir.join(SUMMARY),
         (serde_json::to_string_pretty(&summary).expect("json") + "\n").as_bytes(),
@@ -437,6 +449,7 @@ fn grid_json(eval: &Evaluator) -> serde_json::Value {
 
 fn summary_json(
     ctx: &ResultsContext<'_>,
+    ranked: usize,
     rows: &[RankingRow],
     evaluated: &[u32],
     pruned: u64,
@@ -466,7 +479,7 @@ fn summary_json(
             "arrangements_in_shard": state.len(),
             "evaluated": evaluated.len(),
             "pruned": pruned,
-            "ranked": rows.len(),
+            "ranked": ranked,
         },
         "wall_time_s": wall,
         "threads": run.threads,
@@ -607,21 +620,50 @@ pub fn merge(out: &Path, dirs: &[PathBuf]) -> Result<serde_json::Value, FilesErr
             reason: format!("missing shards: {}", missing.join(", ")),
         });
     }
-    let mut rows: Vec<(RankingRow, usize)> = Vec::new();
-    for (i, d) in dirs.iter().enumerate() {
-        rows.extend(parse_ranking(&d.join(RANKING))?.into_iter().map(|r| (r, i)));
+    // Rows as (N_S, id, shard, the line after its rank): the shards' texts stay as read,
+    // so merging full rankings costs little more memory than the files themselves.
+    let texts: Vec<String> = dirs
+        .iter()
+        .map(|d| {
+            let p = d.join(RANKING);
+            std::fs::read_to_string(&p).map_err(|e| FilesError::Corrupt {
+                path: p.clone(),
+                reason: format!("cannot read: {e}"),
+            })
+        })
+        .collect::<Result<_, _>>()?;
+    let mut rows: Vec<(u32, u64, usize, &str)> = Vec::new();
+    for (i, text) in texts.iter().enumerate() {
+        let path = dirs[i].join(RANKING);
+        let mut lines = text.lines();
+        if lines.next() != Some(RANKING_HEADER) {
+            return Err(FilesError::Corrupt {
+                path,
+                reason: format!("first line is not `{RANKING_HEADER}`"),
+            });
+        }
+        for (k, l) in lines.enumerate() {
+            let bad = || FilesError::Corrupt {
+                path: path.clone(),
+                reason: format!("line {}: malformed row", k + 2),
+            };
+            let f: Vec<&str> = l.split(',').collect();
+            if f.len() != 6 {
+                return Err(bad());
+            }
+            let rest = &l[f[0].len() + 1..];
+            rows.push((
+                f[4].parse().map_err(|_| bad())?,
+                f[1].parse().map_err(|_| bad())?,
+                i,
+                rest,
+            ));
+        }
     }
-    rows.sort_by(|a, b| {
-        b.0.n_feasible
-            .cmp(&a.0.n_feasible)
-            .then(a.0.id.cmp(&b.0.id))
-    });
+    rows.sort_unstable_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
     let top = summaries[0]["top"].as_u64().map(|k| k as usize);
     if let Some(k) = top {
         rows.truncate(k);
-    }
-    for (r, (row, _)) in rows.iter_mut().enumerate() {
-        row.rank = r as u64 + 1;
     }
     std::fs::create_dir_all(out).map_err(|e| FilesError::Dir {
         path: out.to_path_buf(),
@@ -646,13 +688,21 @@ pub fn merge(out: &Path, dirs: &[PathBuf]) -> Result<serde_json::Value, FilesErr
             });
         }
     }
-    let plain: Vec<RankingRow> = rows.iter().map(|(r, _)| r.clone()).collect();
-    write_atomic(out.join(RANKING), ranking_csv(&plain).as_bytes())?;
-    if let Some((best, from)) = rows.first() {
+    {
+        use std::io::Write;
+        let mut f = cablespace_output::atomic::AtomicFile::create(out.join(RANKING))?;
+        let io = |f: &cablespace_output::atomic::AtomicFile, e| FilesError::Output(f.error(e));
+        writeln!(f, "{RANKING_HEADER}").map_err(|e| io(&f, e))?;
+        for (r, row) in rows.iter().enumerate() {
+            writeln!(f, "{},{}", r + 1, row.3).map_err(|e| io(&f, e))?;
+        }
+        f.commit()?;
+    }
+    if let Some(&(_, id, from, _)) = rows.first() {
         let bytes =
-            std::fs::read(dirs[*from].join(BEST_WORKSPACE)).map_err(|e| FilesError::Dir {
-                path: dirs[*from].clone(),
-                reason: format!("no {BEST_WORKSPACE} for best arrangement {} ({e})", best.id),
+            std::fs::read(dirs[from].join(BEST_WORKSPACE)).map_err(|e| FilesError::Dir {
+                path: dirs[from].clone(),
+                reason: format!("no {BEST_WORKSPACE} for best arrangement {id} ({e})"),
             })?;
         write_atomic(out.join(BEST_WORKSPACE), &bytes)?;
     }
@@ -671,7 +721,7 @@ pub fn merge(out: &Path, dirs: &[PathBuf]) -> Result<serde_json::Value, FilesErr
         json!(sum(&|s| &s["counts"]["arrangements_in_shard"]));
     merged["counts"]["evaluated"] = json!(sum(&|s| &s["counts"]["evaluated"]));
     merged["counts"]["pruned"] = json!(sum(&|s| &s["counts"]["pruned"]));
-    merged["counts"]["ranked"] = json!(plain.len());
+    merged["counts"]["ranked"] = json!(rows.len());
     merged["tests"] = json!(sum(&|s| &s["tests"]));
     let wall: f64 = summaries
         .iter()
@@ -714,7 +764,7 @@ pub fn merge(out: &Path, dirs: &[PathBuf]) -> Result<serde_json::Value, FilesErr
     }
     merged["histogram"]["counts"] = json!(hist);
     merged["best"] = match rows.first() {
-        Some((_, from)) => summaries[*from]["best"].clone(),
+        Some(&(_, _, from, _)) => summaries[from]["best"].clone(),
         None => serde_json::Value::Null,
     };
     write_atomic(
