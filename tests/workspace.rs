@@ -105,3 +105,38 @@ fn zero_length_cable_is_infeasible_not_an_error() {
         assert_eq!(w.margin[0], f64::NEG_INFINITY);
     }
 }
+
+#[test]
+fn search_path_with_certificates_across_arrangements_agrees_with_reference() {
+    // The search evaluates a work unit of consecutive arrangements and carries
+    // certificates from arrangement to arrangement at the same grid point (counts_at).
+    use cablespace::feasibility::by_name;
+    let robot = Robot::preset("ls2n-psw")
+        .unwrap()
+        .with_overrides(&["workspace.divisions=[5, 5, 5]".parse().unwrap()])
+        .unwrap();
+    for mode in [Mode::Hybrid, Mode::Platform] {
+        let eval = Evaluator::new(&robot, mode, &robot.workspace.grid, DEFAULT_TOL);
+        let mut fast = by_name(cablespace::feasibility::DEFAULT_ALGORITHM).unwrap();
+        let mut reference = by_name("reference").unwrap();
+        fast.forget();
+        for id in 1_207_590..1_207_622 {
+            let arr = robot.arrangement(id).unwrap();
+            let ev = eval.evaluate(&arr, fast.as_mut(), None).unwrap();
+            let r = workspace(&eval, &arr, reference.as_mut()).unwrap();
+            let boundary = r.n_boundary(DEFAULT_TOL);
+            let diff = (ev.n_feasible as i64 - r.n_feasible() as i64).unsigned_abs() as usize;
+            assert!(
+                diff <= boundary,
+                "arrangement {id} {mode}: N_S {} vs reference {} ({boundary} boundary points)",
+                ev.n_feasible,
+                r.n_feasible()
+            );
+        }
+        let st = fast.stats();
+        assert!(
+            st.slot_hits > 0,
+            "certificates carried across arrangements: {st:?}"
+        );
+    }
+}

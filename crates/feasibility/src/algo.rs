@@ -90,6 +90,9 @@ pub struct Stats {
     pub feasible_hits: u64,
     /// Tests answered by the previous point's Farkas certificate.
     pub infeasible_hits: u64,
+    /// Tests answered by the certificate that held at the same grid point for the previous
+    /// arrangement of the work unit ([`Feasibility::counts_at`]).
+    pub slot_hits: u64,
     /// Tests that needed a full solve (elimination and LP).
     pub full_solves: u64,
     /// Full solves whose answer failed the check and went to the `reference` solver.
@@ -101,6 +104,7 @@ impl std::ops::AddAssign for Stats {
         self.tests += o.tests;
         self.feasible_hits += o.feasible_hits;
         self.infeasible_hits += o.infeasible_hits;
+        self.slot_hits += o.slot_hits;
         self.full_solves += o.full_solves;
         self.fallbacks += o.fallbacks;
     }
@@ -130,8 +134,25 @@ pub trait Feasibility: Send {
     /// points, when available).
     fn solve(&mut self, p: &Problem, tol: f64) -> Result<Outcome, FeasibilityError>;
 
-    /// Forget the reuse state (called at the start of each arrangement).
+    /// [`Feasibility::counts`] for the problem at `slot` of a work unit: the search calls it
+    /// with the grid-point index, for arrangement after arrangement. An algorithm may keep
+    /// per-slot state (a certificate that held at this grid point for the previous
+    /// arrangement) across [`Feasibility::reset`]; [`Feasibility::forget`] clears it. The
+    /// answer is the same as `counts` (certificates are verified before they are trusted).
+    fn counts_at(&mut self, p: &Problem, tol: f64, slot: usize) -> Result<bool, FeasibilityError> {
+        let _ = slot;
+        self.counts(p, tol)
+    }
+
+    /// Forget the reuse state that follows the grid (called at the start of each
+    /// arrangement).
     fn reset(&mut self) {}
+
+    /// Forget everything, per-slot state included (called at the start of each work unit, so
+    /// that results do not depend on which thread ran what before).
+    fn forget(&mut self) {
+        self.reset();
+    }
 
     /// The counters so far.
     fn stats(&self) -> Stats;
@@ -247,6 +268,24 @@ pub fn check_problem(p: &Problem) -> Result<(), FeasibilityError> {
     Ok(())
 }
 
+/// The sum of `v` over 8 independent lanes (vectorises; the order of additions is fixed).
+#[inline]
+fn lane_sum(v: &[f64]) -> f64 {
+    let mut acc = [0.0f64; 8];
+    let chunks = v.chunks_exact(8);
+    let rest = chunks.remainder();
+    for c in chunks {
+        for k in 0..8 {
+            acc[k] += c[k];
+        }
+    }
+    let mut s = rest.iter().sum::<f64>();
+    for a in acc {
+        s += a;
+    }
+    s
+}
+
 /// [`check_problem`] with a fast path: when the sum of all used entries is finite, every
 /// entry is finite (a NaN or ∞ makes the sum non-finite), so only the scalar conditions
 /// remain; otherwise (including a finite overflow) the full check decides.
@@ -256,11 +295,10 @@ pub fn check_problem_fast(p: &Problem) -> Result<(), FeasibilityError> {
     if n == 0 || n > MAX_CABLES {
         return check_problem(p);
     }
+    // Finite iff every term is: a sum over independent lanes (a single running sum is a
+    // chain of dependent additions, ~100 ns per test on the hot path).
     let d = p.w_tp.as_slice();
-    let mut sum = 0.0;
-    for v in &d[..6 * n] {
-        sum += *v;
-    }
+    let mut sum = lane_sum(&d[..6 * n]);
     for v in p.wrench.iter() {
         sum += *v;
     }
@@ -269,9 +307,7 @@ pub fn check_problem_fast(p: &Problem) -> Result<(), FeasibilityError> {
     let ok_band = match &p.band {
         None => true,
         Some(b) => {
-            for v in &b.w_sw.as_slice()[..3 * n] {
-                sum += *v;
-            }
+            sum += lane_sum(&b.w_sw.as_slice()[..3 * n]);
             for v in b.offset.iter() {
                 sum += *v;
             }

@@ -68,6 +68,8 @@ pub struct FastSeidel {
     rows8: Rows8,
     /// Free columns and free tensions of the previous feasible point (n = 8 path).
     z_prev: Option<([usize; 2], [f64; 2])>,
+    /// The last certificate that held at each slot (grid point), across arrangements.
+    slots: Vec<Option<Certificate>>,
 }
 
 /// Number of certificates kept for reuse.
@@ -87,16 +89,47 @@ impl FastSeidel {
             el8: Elim8::default(),
             rows8: Rows8::new(),
             z_prev: None,
+            slots: Vec::new(),
         }
     }
 
     /// The specialised `n = 8` relaxed test ([`crate::fast8`]), with or without reuse.
     /// Anything it cannot decide exactly (rank < 6, ill-conditioned, failed verification)
     /// goes to [`FastSeidel::counts_full`].
-    fn counts8(&mut self, p: &Problem, tol: f64, reuse: bool) -> Result<bool, FeasibilityError> {
-        if reuse && self.last_infeasible && self.try_cert_reuse8(p, tol) {
-            self.stats.infeasible_hits += 1;
-            return Ok(false);
+    fn counts8(
+        &mut self,
+        p: &Problem,
+        tol: f64,
+        reuse: bool,
+        slot: Option<usize>,
+    ) -> Result<bool, FeasibilityError> {
+        if reuse {
+            let pre = CertPrefilter::new(p, tol);
+            // The certificate that held here for the previous arrangement first (one
+            // check), then the ring of the previous points' certificates.
+            if let Some(s) = slot
+                && let Some(c) = &self.slots[s]
+                && pre.may_hold(c)
+                && cert_valid8(c, p, tol)
+            {
+                self.stats.slot_hits += 1;
+                let c = *c;
+                if self.certs[0] != Some(c) {
+                    self.certs.rotate_right(1);
+                    self.certs[0] = Some(c);
+                }
+                self.last_infeasible = true;
+                return Ok(false);
+            }
+            if self.last_infeasible
+                && let Some(c) = self.try_cert_reuse8(p, tol, &pre)
+            {
+                self.stats.infeasible_hits += 1;
+                if let Some(s) = slot {
+                    self.slots[s] = Some(c);
+                }
+                return Ok(false);
+            }
         }
         if !(eliminate_static(p, &mut self.el8) || eliminate_full(p, &mut self.el, &mut self.el8)) {
             let c = self.counts_full(p, tol)?;
@@ -139,6 +172,9 @@ impl FastSeidel {
                 if reuse && let Some(c) = certificate8(p, &self.el8, &self.rows8, ids, tol) {
                     self.certs.rotate_right(1);
                     self.certs[0] = Some(c);
+                    if let Some(s) = slot {
+                        self.slots[s] = Some(c);
+                    }
                 }
                 self.last_infeasible = true;
                 Ok(false)
@@ -146,19 +182,25 @@ impl FastSeidel {
         }
     }
 
-    fn try_cert_reuse8(&mut self, p: &Problem, tol: f64) -> bool {
-        let pre = CertPrefilter::new(p, tol);
+    /// A stored certificate that proves `p` infeasible at `tol`, moved to the front.
+    fn try_cert_reuse8(
+        &mut self,
+        p: &Problem,
+        tol: f64,
+        pre: &CertPrefilter,
+    ) -> Option<Certificate> {
         for k in 0..NCERT {
             match &self.certs[k] {
-                None => return false,
+                None => return None,
                 Some(c) if pre.may_hold(c) && cert_valid8(c, p, tol) => {
+                    let c = *c;
                     self.certs[..=k].rotate_right(1);
-                    return true;
+                    return Some(c);
                 }
                 _ => {}
             }
         }
-        false
+        None
     }
 
     fn reference(&mut self) -> &mut Reference {
@@ -625,10 +667,29 @@ impl Feasibility for FastSeidel {
         self.stats.tests += 1;
         match self.variant {
             Variant::N8 | Variant::R2Reuse if p.n == N8 => {
-                self.counts8(p, tol, self.variant == Variant::R2Reuse)
+                self.counts8(p, tol, self.variant == Variant::R2Reuse, None)
             }
             _ => self.counts_full(p, tol),
         }
+    }
+
+    fn counts_at(&mut self, p: &Problem, tol: f64, slot: usize) -> Result<bool, FeasibilityError> {
+        if !(self.variant == Variant::R2Reuse && p.n == N8) {
+            return self.counts(p, tol);
+        }
+        check_problem_fast(p)?;
+        check_tol(tol)?;
+        self.stats.tests += 1;
+        if slot >= self.slots.len() {
+            // Grows once per work unit size; never in the steady state.
+            self.slots.resize(slot + 1, None);
+        }
+        self.counts8(p, tol, true, Some(slot))
+    }
+
+    fn forget(&mut self) {
+        self.reset();
+        self.slots.clear();
     }
 
     fn margin(&mut self, p: &Problem) -> Result<f64, FeasibilityError> {

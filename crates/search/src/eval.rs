@@ -20,9 +20,10 @@ pub struct Evaluator {
     mode: Mode,
     grid: Grid,
     tol: f64,
-    n_exits: usize,
     n_anchors: usize,
-    /// `(point · n_e + exit) · n_a + anchor` → column; `None` for a zero-length cable.
+    /// `(exit · n_a + anchor) · n_points + point` → column; `None` for a zero-length cable.
+    /// Point-fastest: an arrangement walking the grid reads n_c sequential streams, which
+    /// the hardware prefetcher follows (point-major, every access was a cache miss).
     table: Option<Vec<Option<Vector6<f64>>>>,
     template: Problem,
 }
@@ -47,11 +48,9 @@ impl Evaluator {
         let bytes = entries * std::mem::size_of::<Option<Vector6<f64>>>();
         let table = (bytes <= MAX_TABLE_BYTES).then(|| {
             let mut t = Vec::with_capacity(entries);
-            for p in grid.points() {
-                for e in 0..n_exits {
-                    for a in 0..n_anchors {
-                        t.push(robot.cable_column(e, a, &p));
-                    }
+            for e in 0..n_exits {
+                for a in 0..n_anchors {
+                    t.extend(grid.points().map(|p| robot.cable_column(e, a, &p)));
                 }
             }
             t
@@ -85,7 +84,6 @@ impl Evaluator {
             mode,
             grid: grid.clone(),
             tol,
-            n_exits,
             n_anchors,
             table,
             template,
@@ -123,9 +121,9 @@ impl Evaluator {
     pub fn fill(&self, p: &mut Problem, arr: &Arrangement, point: usize) -> bool {
         match &self.table {
             Some(table) => {
-                let base = point * self.n_exits * self.n_anchors;
+                let n_points = self.grid.len();
                 for (i, (&e, &a)) in arr.exits.iter().zip(&arr.anchors).enumerate() {
-                    match table[base + e * self.n_anchors + a] {
+                    match table[(e * self.n_anchors + a) * n_points + point] {
                         Some(c) => p.w_tp.set_column(i, &c),
                         None => return false,
                     }
@@ -152,7 +150,9 @@ impl Evaluator {
     }
 
     /// N_S of one arrangement with algorithm `algo`, in grid order (so that certificates
-    /// carry from point to point). With `threshold`, stops as soon as the arrangement can
+    /// carry from point to point, and from arrangement to arrangement at the same grid point
+    /// through [`Feasibility::counts_at`]; the caller calls [`Feasibility::forget`] at the
+    /// start of each work unit). With `threshold`, stops as soon as the arrangement can
     /// no longer reach `threshold` feasible points (sound pruning for an exact top K).
     pub fn evaluate(
         &self,
@@ -165,7 +165,7 @@ impl Evaluator {
         let mut p = self.template;
         let mut n_feasible = 0u32;
         for point in 0..self.grid.len() {
-            if self.fill(&mut p, arr, point) && algo.counts(&p, self.tol)? {
+            if self.fill(&mut p, arr, point) && algo.counts_at(&p, self.tol, point)? {
                 n_feasible += 1;
             }
             if let Some(th) = threshold {

@@ -495,6 +495,7 @@ fn summary_json(
             "tests": run.stats.tests,
             "feasible_hits": run.stats.feasible_hits,
             "infeasible_hits": run.stats.infeasible_hits,
+            "slot_hits": run.stats.slot_hits,
             "full_solves": run.stats.full_solves,
             "fallbacks": run.stats.fallbacks,
         },
@@ -749,6 +750,7 @@ pub fn merge(out: &Path, dirs: &[PathBuf]) -> Result<serde_json::Value, FilesErr
         "tests",
         "feasible_hits",
         "infeasible_hits",
+        "slot_hits",
         "full_solves",
         "fallbacks",
     ] {

@@ -342,6 +342,9 @@ pub fn run(
                             return;
                         }
                         let c = state.chunks[ci];
+                        // A chunk starts from a clean algorithm: its results never depend
+                        // on what the thread ran before.
+                        algo.forget();
                         let s0 = algo.stats();
                         let mut local_tests = 0u64;
                         let mut local_saved = 0u64;
@@ -382,6 +385,7 @@ pub fn run(
                         st.tests += s1.tests - s0.tests;
                         st.feasible_hits += s1.feasible_hits - s0.feasible_hits;
                         st.infeasible_hits += s1.infeasible_hits - s0.infeasible_hits;
+                        st.slot_hits += s1.slot_hits - s0.slot_hits;
                         st.full_solves += s1.full_solves - s0.full_solves;
                         st.fallbacks += s1.fallbacks - s0.fallbacks;
                     },
