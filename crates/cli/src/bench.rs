@@ -193,6 +193,46 @@ fn feasibility(
             first_error.unwrap_or_default()
         );
     }
+    // The search's own hot loop: work units of CHUNK consecutive arrangements, columns
+    // gathered from the evaluator's table and certificates carried along the grid and from
+    // arrangement to arrangement (`counts_at`). The reference has no reuse: its per-test
+    // time above is its search-path time.
+    let units = n_arr.clamp(1, 8);
+    let chunk = cablespace_search::search::CHUNK;
+    let mut unit_starts = Vec::with_capacity(units);
+    for _ in 0..units {
+        unit_starts.push((rng.next_u64() % total.div_ceil(chunk)) * chunk);
+    }
+    for r in results.iter_mut() {
+        let name = r["name"].as_str().unwrap_or("").to_string();
+        if name == "reference" {
+            r["ns_per_test_search_path"] = r["ns_per_test"].clone();
+            r["speedup_search_path_vs_reference"] = serde_json::json!(1.0);
+            continue;
+        }
+        let mut algo = by_name(&name).map_err(Failure::runtime)?;
+        let mut per_unit = Vec::with_capacity(units);
+        for &start in &unit_starts {
+            algo.forget();
+            let ids = start..(start + chunk).min(total);
+            let arrs: Vec<_> = ids
+                .map(|id| robot.arrangement(id).expect("in range"))
+                .collect();
+            let t0 = Instant::now();
+            let mut tests = 0u64;
+            for arr in &arrs {
+                let ev = eval
+                    .evaluate(arr, algo.as_mut(), None)
+                    .map_err(|e| Failure::runtime(format!("{name}: {e}")))?;
+                tests += ev.tested as u64;
+            }
+            per_unit.push(t0.elapsed().as_secs_f64() * 1e9 / tests.max(1) as f64);
+        }
+        let ns = median(&mut per_unit);
+        r["ns_per_test_search_path"] = serde_json::json!(ns);
+        r["speedup_search_path_vs_reference"] =
+            serde_json::json!(ref_ns.map(|x| if ns > 0.0 { x / ns } else { 0.0 }));
+    }
     let disagreements: u64 = results
         .iter()
         .map(|r| r["disagree"].as_u64().unwrap_or(0))
@@ -208,7 +248,7 @@ fn feasibility(
         println!("{}", serde_json::to_string(&v).expect("json"));
     } else {
         println!(
-            "{:<16} {:>12} {:>14} {:>9} {:>9} {:>9} {:>10} {:>9} {:>9}",
+            "{:<16} {:>12} {:>14} {:>9} {:>9} {:>9} {:>10} {:>9} {:>9} {:>12} {:>10}",
             "algorithm",
             "ns/test",
             "tests/s/core",
@@ -217,11 +257,13 @@ fn feasibility(
             "boundary",
             "speedup",
             "feas.hit",
-            "inf.hit"
+            "inf.hit",
+            "search ns",
+            "speedup"
         );
         for r in &results {
             println!(
-                "{:<16} {:>12.1} {:>14.3e} {:>9} {:>9} {:>9} {:>9.1}× {:>8.1}% {:>8.1}%",
+                "{:<16} {:>12.1} {:>14.3e} {:>9} {:>9} {:>9} {:>9.1}× {:>8.1}% {:>8.1}% {:>12.1} {:>9.1}×",
                 r["name"].as_str().unwrap_or(""),
                 r["ns_per_test"].as_f64().unwrap_or(0.0),
                 r["tests_per_second_per_core"].as_f64().unwrap_or(0.0),
@@ -231,6 +273,10 @@ fn feasibility(
                 r["speedup_vs_reference"].as_f64().unwrap_or(0.0),
                 100.0 * r["feasible_hit_rate"].as_f64().unwrap_or(0.0),
                 100.0 * r["infeasible_hit_rate"].as_f64().unwrap_or(0.0),
+                r["ns_per_test_search_path"].as_f64().unwrap_or(0.0),
+                r["speedup_search_path_vs_reference"]
+                    .as_f64()
+                    .unwrap_or(0.0),
             );
         }
     }
