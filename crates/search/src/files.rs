@@ -518,26 +518,22 @@ fn summary_json(
 
 /// The progress line text for a finished run.
 pub fn final_line(summary: &serde_json::Value) -> String {
+    let words = |v: &serde_json::Value| -> String {
+        v.as_array()
+            .map(|a| {
+                a.iter()
+                    .filter_map(|w| w.as_str())
+                    .collect::<Vec<_>>()
+                    .join(" ")
+            })
+            .unwrap_or_default()
+    };
     match summary["best"].as_object() {
         Some(b) => format!(
             "best arrangement {} (singles {}; exits {}): N_S = {}, R_S = {:.4}",
             b["id"],
-            b["singles"]
-                .as_array()
-                .map(|a| a
-                    .iter()
-                    .filter_map(|v| v.as_str())
-                    .collect::<Vec<_>>()
-                    .join(" "))
-                .unwrap_or_default(),
-            b["exits"]
-                .as_array()
-                .map(|a| a
-                    .iter()
-                    .filter_map(|v| v.as_str())
-                    .collect::<Vec<_>>()
-                    .join(" "))
-                .unwrap_or_default(),
+            words(&b["singles"]),
+            words(&b["exits"]),
             b["n_feasible"],
             b["ratio"].as_f64().unwrap_or(0.0)
         ),
