@@ -297,6 +297,7 @@ pub fn workspace(
 fn files_err(e: FilesError) -> Failure {
     match e {
         FilesError::Output(o) => Failure::runtime(o),
+        FilesError::Engine(m) => Failure::runtime(m),
         other => Failure::input(other),
     }
 }
@@ -328,7 +329,8 @@ pub fn search(a: &SearchArgs) -> CmdResult {
     let eval = Evaluator::new(&robot, mode, &grid, tol);
     let key = RunKey::new(&eval, &algorithm, top);
     let hash = key.hash();
-    let resumed = files::prepare_dir(&a.out, &hash, shard, a.resume).map_err(files_err)?;
+    let total = robot.arrangements().count();
+    let resumed = files::prepare_dir(&a.out, &hash, shard, total, a.resume).map_err(files_err)?;
     if a.resume && resumed.is_none() {
         eprintln!(
             "{}: this search is already complete; nothing to resume",
@@ -336,7 +338,6 @@ pub fn search(a: &SearchArgs) -> CmdResult {
         );
         return Ok(());
     }
-    let total = robot.arrangements().count();
     let state = resumed.unwrap_or_else(|| SearchState::new(total, shard));
     let cancel = Arc::new(AtomicBool::new(false));
     {
@@ -380,7 +381,8 @@ pub fn search(a: &SearchArgs) -> CmdResult {
         algorithm: algorithm.clone(),
         top,
         threads,
-        checkpoint_every: Duration::from_secs_f64(a.checkpoint_every),
+        checkpoint_every: Duration::try_from_secs_f64(a.checkpoint_every)
+            .map_err(|_| Failure::input("--checkpoint-every: too large a number of seconds"))?,
     };
     let ckpt_path = a.out.join(files::CHECKPOINT);
     let mut ckpt_error: Option<FilesError> = None;
@@ -413,8 +415,12 @@ pub fn search(a: &SearchArgs) -> CmdResult {
         other => Failure::runtime(other),
     })?;
     bar.finish_and_clear();
-    if let Some(e) = ckpt_error {
-        return Err(Failure::runtime(format!("checkpoint: {e}")));
+    if let Some(e) = &ckpt_error {
+        // A complete run still writes its results; an interrupted one has lost its state.
+        if run.cancelled {
+            return Err(Failure::runtime(format!("checkpoint: {e}")));
+        }
+        eprintln!("warning: a periodic checkpoint failed ({e}); the search completed anyway");
     }
     if run.cancelled {
         eprintln!(
@@ -428,6 +434,9 @@ pub fn search(a: &SearchArgs) -> CmdResult {
             message: String::new(),
         });
     }
+    // The complete state first: if writing the results fails, `--resume` writes them
+    // without evaluating anything again.
+    files::write_checkpoint(&ckpt_path, &hash, &run.state).map_err(files_err)?;
     let ctx = ResultsContext {
         eval: &eval,
         key: &key,

@@ -68,12 +68,33 @@ pub struct FastSeidel {
     rows8: Rows8,
     /// Free columns and free tensions of the previous feasible point (n = 8 path).
     z_prev: Option<([usize; 2], [f64; 2])>,
-    /// The last certificate that held at each slot (grid point), across arrangements.
-    slots: Vec<Option<Certificate>>,
+    /// The last [`SLOT_CERTS`] distinct certificates that held at each slot (grid point),
+    /// across arrangements, most recent first.
+    slots: Vec<[Option<Certificate>; SLOT_CERTS]>,
 }
 
 /// Number of certificates kept for reuse.
 const NCERT: usize = 8;
+
+/// Slots (grid points) with per-slot certificates: beyond, `counts_at` is `counts` (keeps
+/// the memory per thread below 45 MB whatever the grid).
+const MAX_SLOTS: usize = 1 << 17;
+
+/// Certificates kept per slot (grid point) for the next arrangements.
+const SLOT_CERTS: usize = 4;
+
+/// Puts `c` first in a slot's list (a no-op when it is first already).
+fn remember(list: &mut [Option<Certificate>; SLOT_CERTS], c: Certificate) {
+    if list[0] == Some(c) {
+        return;
+    }
+    if let Some(k) = list.iter().position(|x| *x == Some(c)) {
+        list[..=k].rotate_right(1);
+    } else {
+        list.rotate_right(1);
+        list[0] = Some(c);
+    }
+}
 
 impl FastSeidel {
     /// A new instance of `variant`.
@@ -107,26 +128,28 @@ impl FastSeidel {
             let pre = CertPrefilter::new(p, tol);
             // The certificate that held here for the previous arrangement first (one
             // check), then the ring of the previous points' certificates.
-            if let Some(s) = slot
-                && let Some(c) = &self.slots[s]
-                && pre.may_hold(c)
-                && cert_valid8(c, p, tol)
-            {
-                self.stats.slot_hits += 1;
-                let c = *c;
-                if self.certs[0] != Some(c) {
-                    self.certs.rotate_right(1);
-                    self.certs[0] = Some(c);
+            if let Some(s) = slot {
+                for k in 0..SLOT_CERTS {
+                    let Some(c) = &self.slots[s][k] else { break };
+                    if pre.may_hold(c) && cert_valid8(c, p, tol) {
+                        let c = *c;
+                        self.stats.slot_hits += 1;
+                        self.slots[s][..=k].rotate_right(1);
+                        if self.certs[0] != Some(c) {
+                            self.certs.rotate_right(1);
+                            self.certs[0] = Some(c);
+                        }
+                        self.last_infeasible = true;
+                        return Ok(false);
+                    }
                 }
-                self.last_infeasible = true;
-                return Ok(false);
             }
             if self.last_infeasible
                 && let Some(c) = self.try_cert_reuse8(p, tol, &pre)
             {
                 self.stats.infeasible_hits += 1;
                 if let Some(s) = slot {
-                    self.slots[s] = Some(c);
+                    remember(&mut self.slots[s], c);
                 }
                 return Ok(false);
             }
@@ -173,7 +196,7 @@ impl FastSeidel {
                     self.certs.rotate_right(1);
                     self.certs[0] = Some(c);
                     if let Some(s) = slot {
-                        self.slots[s] = Some(c);
+                        remember(&mut self.slots[s], c);
                     }
                 }
                 self.last_infeasible = true;
@@ -674,7 +697,7 @@ impl Feasibility for FastSeidel {
     }
 
     fn counts_at(&mut self, p: &Problem, tol: f64, slot: usize) -> Result<bool, FeasibilityError> {
-        if !(self.variant == Variant::R2Reuse && p.n == N8) {
+        if !(self.variant == Variant::R2Reuse && p.n == N8) || slot >= MAX_SLOTS {
             return self.counts(p, tol);
         }
         check_problem_fast(p)?;
@@ -682,7 +705,7 @@ impl Feasibility for FastSeidel {
         self.stats.tests += 1;
         if slot >= self.slots.len() {
             // Grows once per work unit size; never in the steady state.
-            self.slots.resize(slot + 1, None);
+            self.slots.resize(slot + 1, [None; SLOT_CERTS]);
         }
         self.counts8(p, tol, true, Some(slot))
     }

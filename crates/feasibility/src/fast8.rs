@@ -445,6 +445,10 @@ pub(crate) fn certificate8(
     }
 }
 
+/// Relative width of the band beyond the tolerance in which a reused certificate is not
+/// trusted (see [`cert_valid8`]).
+const STRONG: f64 = 1e-8;
+
 /// [`Certificate::is_valid`] for `n = 8`, unrolled: `yᵀw − λᵀm_e − (μ + tol·r_d)|λ|₁ >
 /// Σ_j max(g_j (t_min − tol), g_j (t_max + tol)) + guard`, `g = W_TPᵀy + W_SWᵀλ`.
 ///
@@ -487,6 +491,18 @@ pub(crate) fn cert_valid8(c: &Certificate, p: &Problem, tol: f64) -> bool {
     }
     let gap = lhs - rhs;
     // NaN anywhere (y, λ or the problem) makes this comparison false.
+    if !(gap > 0.0) {
+        return false;
+    }
+    // Only a certificate that proves infeasibility with the box widened by a further
+    // STRONG·t_max (and the band by as much) is trusted: within that band a full solve,
+    // whose tolerances are 1e-10..1e-9·t_max, could answer otherwise, and reuse must never
+    // change an answer (the search carries certificates between arrangements, and its
+    // results must not depend on which ones it had).
+    let strong = STRONG * p.t_max.max(1.0);
+    let r_d = p.band.as_ref().map_or(0.0, |b| b.r_d);
+    let gabs: f64 = g.iter().map(|v| v.abs()).sum();
+    let gap = gap - strong * (gabs + r_d * (l[0].abs() + l[1].abs() + l[2].abs()));
     if !(gap > 0.0) {
         return false;
     }

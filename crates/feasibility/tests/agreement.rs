@@ -68,3 +68,29 @@ fn n8_path_agrees_with_general_path() {
         println!("{}: {:?}", a.name(), a.stats());
     }
 }
+
+#[test]
+fn reused_certificates_never_change_an_answer() {
+    // `counts_at` carries certificates between unrelated problems at the same slot; it must
+    // answer exactly as `counts` without them, near the boundary too (the search's results
+    // may not depend on which certificates it happened to hold).
+    use cablespace_feasibility::testgen::Generator;
+    let mut gen_ = Generator::new(77, DEFAULT_TOL);
+    let mut with = by_name("seidel2-reuse").unwrap();
+    let mut without = by_name("seidel8").unwrap();
+    let mut disagreements = 0;
+    for k in 0..40_000usize {
+        let case = gen_.next_case();
+        if case.starts_sequence {
+            with.reset();
+            without.reset();
+        }
+        let a = with.counts_at(&case.problem, DEFAULT_TOL, k % 97).unwrap();
+        let b = without.counts(&case.problem, DEFAULT_TOL).unwrap();
+        if a != b {
+            disagreements += 1;
+        }
+    }
+    assert_eq!(disagreements, 0);
+    assert!(with.stats().slot_hits > 0, "{:?}", with.stats());
+}

@@ -75,6 +75,7 @@ impl From<SearchError> for Error {
     fn from(e: SearchError) -> Self {
         match e {
             SearchError::Options(m) => Error::Value(m),
+            e @ SearchError::Internal(_) => Error::Runtime(e.to_string()),
             SearchError::Feasibility { id, source } => match Error::from(source) {
                 Error::Value(m) => Error::Value(format!("arrangement {id}: {m}")),
                 Error::Runtime(m) => Error::Runtime(format!("arrangement {id}: {m}")),

@@ -44,6 +44,9 @@ pub enum FilesError {
     /// Writing failed.
     #[error(transparent)]
     Output(#[from] cablespace_output::OutputError),
+    /// The engine failed while writing results (a solver without a verdict).
+    #[error("{0}")]
+    Engine(String),
     /// A file is corrupt or not ours.
     #[error("{}: {reason}", path.display())]
     Corrupt {
@@ -101,6 +104,7 @@ pub fn prepare_dir(
     dir: &Path,
     hash: &str,
     shard: Shard,
+    total: u64,
     resume: bool,
 ) -> Result<Option<SearchState>, FilesError> {
     let derr = |reason: String| FilesError::Dir {
@@ -138,14 +142,16 @@ pub fn prepare_dir(
             )));
         }
         summary_hash = h;
-    } else if dir.join(RANKING).exists() || dir.join(BEST_WORKSPACE).exists() {
+    } else if (dir.join(RANKING).exists() || dir.join(BEST_WORKSPACE).exists())
+        && !checkpoint.exists()
+    {
         return Err(derr(format!(
             "holds a {RANKING} or {BEST_WORKSPACE} without {SUMMARY}: results of unknown origin; \
              nothing was overwritten: choose another --out"
         )));
     }
     if checkpoint.exists() {
-        let state = read_checkpoint(&checkpoint, hash)?;
+        let state = read_checkpoint(&checkpoint, hash, total)?;
         if state.shard != shard {
             return Err(derr(format!(
                 "the checkpoint is for shard {}, not {shard}",
@@ -189,8 +195,13 @@ pub fn write_checkpoint(path: &Path, hash: &str, state: &SearchState) -> Result<
     Ok(())
 }
 
-/// Reads a checkpoint; refuses one of another run.
-pub fn read_checkpoint(path: &Path, hash: &str) -> Result<SearchState, FilesError> {
+/// Reads a checkpoint of a search over `total` arrangements; refuses one of another run or
+/// a corrupt one.
+pub fn read_checkpoint(
+    path: &Path,
+    hash: &str,
+    total_expected: u64,
+) -> Result<SearchState, FilesError> {
     let corrupt = |reason: &str| FilesError::Corrupt {
         path: path.to_path_buf(),
         reason: reason.to_string(),
@@ -227,8 +238,16 @@ pub fn read_checkpoint(path: &Path, hash: &str) -> Result<SearchState, FilesErro
     let count = u32_of(take(4)?);
     let elapsed = f64::from_le_bytes(take(8)?.try_into().expect("8 bytes"));
     let tests = u64_of(take(8)?);
+    if total != total_expected || count == 0 || index >= count {
+        return Err(corrupt("header does not describe this search"));
+    }
     let shard = Shard { index, count };
     let mut state = SearchState::new(total, shard);
+    let expected_len =
+        8 + 64 + 8 + 4 + 4 + 8 + 8 + 8 + state.done.len() + 8 + 4 * state.counts.len();
+    if b.len() != expected_len {
+        return Err(corrupt("wrong length"));
+    }
     let nd = u64_of(take(8)?) as usize;
     if nd != state.done.len() {
         return Err(corrupt("chunk count does not match"));
@@ -379,15 +398,10 @@ pub struct ResultsContext<'a> {
 
 /// Computes the best arrangement's workspace with the run's algorithm.
 pub fn best_workspace(eval: &Evaluator, algorithm: &str, id: u64) -> Result<Workspace, FilesError> {
-    let mut algo = by_name(algorithm).map_err(|e| FilesError::Corrupt {
-        path: PathBuf::new(),
-        reason: e.to_string(),
-    })?;
+    let mut algo = by_name(algorithm).map_err(|e| FilesError::Engine(e.to_string()))?;
     let arr = eval.robot().arrangement(id).expect("id in range");
-    workspace(eval, &arr, algo.as_mut()).map_err(|e| FilesError::Corrupt {
-        path: PathBuf::new(),
-        reason: format!("best arrangement {id}: {e}"),
-    })
+    workspace(eval, &arr, algo.as_mut())
+        .map_err(|e| FilesError::Engine(format!("best arrangement {id}: {e}")))
 }
 
 /// Writes `ranking.csv`, `best_workspace.csv`, `summary.json` into `dir` and removes the

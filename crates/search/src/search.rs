@@ -233,6 +233,9 @@ pub enum SearchError {
     /// Bad options.
     #[error("{0}")]
     Options(String),
+    /// A bug: a worker panicked (the completed chunks are checkpointed).
+    #[error("internal error in a search worker: {0}")]
+    Internal(String),
 }
 
 /// Top-K threshold: the K-th best N_S among completed arrangements.
@@ -375,11 +378,11 @@ pub fn run(
                                 threshold.fetch_max(th, Ordering::Relaxed);
                             }
                         }
+                        tests.fetch_add(local_tests, Ordering::Relaxed);
+                        saved.fetch_add(local_saved, Ordering::Relaxed);
                         done[ci].store(true, Ordering::Release);
                         let n = chunk_ids(c, total).count() as u64;
                         completed_run.fetch_add(n, Ordering::Relaxed);
-                        tests.fetch_add(local_tests, Ordering::Relaxed);
-                        saved.fetch_add(local_saved, Ordering::Relaxed);
                         let s1 = algo.stats();
                         let mut st = stats.lock().unwrap();
                         st.tests += s1.tests - s0.tests;
@@ -395,7 +398,8 @@ pub fn run(
         });
         let mut last_checkpoint = Instant::now();
         let mut scratch = state.clone();
-        while !finished.load(Ordering::Acquire) {
+        // `is_finished` too: a worker that panicked never sets `finished`.
+        while !finished.load(Ordering::Acquire) && !worker.is_finished() {
             std::thread::sleep(Duration::from_millis(100));
             let run_done = completed_run.load(Ordering::Relaxed);
             let keep = (hooks.progress)(Progress {
@@ -415,13 +419,26 @@ pub fn run(
                 last_checkpoint = Instant::now();
             }
         }
-        worker.join().expect("search worker panicked");
+        if let Err(panic) = worker.join() {
+            let what = panic
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| panic.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "unknown panic".into());
+            failure
+                .lock()
+                .unwrap_or_else(|p| p.into_inner())
+                .get_or_insert(SearchError::Internal(what));
+        }
     });
-    if let Some(e) = failure.into_inner().unwrap() {
-        return Err(e);
-    }
     let wall = start.elapsed().as_secs_f64();
     snapshot(&mut state, wall);
+    let failed = failure.into_inner().unwrap_or_else(|p| p.into_inner());
+    if let Some(e) = failed {
+        // Keep what was completed before the failure.
+        (hooks.checkpoint)(&state);
+        return Err(e);
+    }
     let cancelled = !state.is_complete();
     (hooks.progress)(Progress {
         done: state.completed(),
