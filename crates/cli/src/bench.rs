@@ -314,26 +314,7 @@ fn agreement(cases: usize, seed: u64, json: bool) -> CmdResult {
         .map_err(|e| Failure::runtime(e.to_string()))?;
     let mut total = reports[0].clone();
     for r in &reports[1..] {
-        total.cases += r.cases;
-        total.reference_errors += r.reference_errors;
-        for k in 0..3 {
-            total.reference_verdicts[k] += r.reference_verdicts[k];
-            total.kinds[k] += r.kinds[k];
-        }
-        for (a, b) in total.algorithms.iter_mut().zip(&r.algorithms) {
-            a.disagreements += b.disagreements;
-            a.margin_mismatches += b.margin_mismatches;
-            a.nans += b.nans;
-            a.invalid_outputs += b.invalid_outputs;
-            a.errors += b.errors;
-            a.certificates += b.certificates;
-            a.stats += b.stats;
-            for e in &b.examples {
-                if a.examples.len() < 5 {
-                    a.examples.push(e.clone());
-                }
-            }
-        }
+        total.absorb(r);
     }
     let wall = start.elapsed().as_secs_f64();
     let bad: u64 = total

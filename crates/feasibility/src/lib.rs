@@ -39,15 +39,3 @@ pub use algo::*;
 pub use fast::{FastSeidel, Variant};
 pub use problem::*;
 pub use reference::Reference;
-
-/// Internal pieces exposed for timing experiments only (not a stable API).
-#[doc(hidden)]
-pub mod internals {
-    use crate::problem::Problem;
-    /// Run the elimination once and return the rank (timing only).
-    pub fn eliminate_rank(p: &Problem) -> usize {
-        let mut e = crate::elim::Elim::default();
-        crate::elim::eliminate(p, &mut e);
-        e.rank
-    }
-}

@@ -525,6 +525,30 @@ impl AgreementReport {
     }
 }
 
+impl AgreementReport {
+    /// Adds the counts of `other` (a run of the same algorithms, e.g. another block of
+    /// cases) to this report; keeps at most 5 examples per algorithm.
+    pub fn absorb(&mut self, other: &AgreementReport) {
+        self.cases += other.cases;
+        self.reference_errors += other.reference_errors;
+        for k in 0..3 {
+            self.reference_verdicts[k] += other.reference_verdicts[k];
+            self.kinds[k] += other.kinds[k];
+        }
+        for (a, b) in self.algorithms.iter_mut().zip(&other.algorithms) {
+            a.disagreements += b.disagreements;
+            a.margin_mismatches += b.margin_mismatches;
+            a.nans += b.nans;
+            a.invalid_outputs += b.invalid_outputs;
+            a.errors += b.errors;
+            a.certificates += b.certificates;
+            a.stats += b.stats;
+            let room = 5usize.saturating_sub(a.examples.len());
+            a.examples.extend(b.examples.iter().take(room).cloned());
+        }
+    }
+}
+
 impl std::fmt::Display for AgreementReport {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         writeln!(
