@@ -124,7 +124,10 @@ fn bad_arguments_exit_2_with_a_clear_message() {
     assert_input_error(&["search", "--shard", "3/2"], "--shard");
     assert_input_error(&["search", "--shard", "x"], "--shard");
     assert_input_error(&["search", "--threads", "0"], "--threads");
-    assert_input_error(&["search", "--checkpoint-every", "1e300"], "--checkpoint-every");
+    assert_input_error(
+        &["search", "--checkpoint-every", "1e300"],
+        "--checkpoint-every",
+    );
     assert_input_error(&["search", "--checkpoint-every=-1"], "--checkpoint-every");
     assert_input_error(&["frobnicate"], "unrecognized subcommand");
 }
