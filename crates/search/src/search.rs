@@ -307,7 +307,6 @@ pub fn run(
     let stats = Mutex::new(Stats::default());
     let failure: Mutex<Option<SearchError>> = Mutex::new(None);
     let stop = AtomicBool::new(false);
-    let finished = AtomicBool::new(false);
     let pending: Vec<usize> = (0..state.chunks.len())
         .filter(|&i| !state.done[i])
         .collect();
@@ -317,18 +316,16 @@ pub fn run(
     let earlier_tests = state.tests;
 
     let snapshot = |st: &mut SearchState, elapsed: f64| {
-        for (i, d) in done.iter().enumerate() {
-            st.done[i] = d.load(Ordering::Acquire);
-        }
-        for (i, c) in counts.iter().enumerate() {
-            st.counts[i] = c.load(Ordering::Relaxed);
-        }
         // Chunks not done are pending in a checkpoint, whatever their partial results.
-        for (i, &d) in st.done.clone().iter().enumerate() {
-            if !d {
-                for k in offsets[i]..offsets[i + 1] {
-                    st.counts[k] = PENDING;
-                }
+        for (i, d) in done.iter().enumerate() {
+            let d = d.load(Ordering::Acquire);
+            st.done[i] = d;
+            for k in offsets[i]..offsets[i + 1] {
+                st.counts[k] = if d {
+                    counts[k].load(Ordering::Relaxed)
+                } else {
+                    PENDING
+                };
             }
         }
         st.elapsed = earlier_elapsed + elapsed;
@@ -394,12 +391,11 @@ pub fn run(
                     },
                 );
             });
-            finished.store(true, Ordering::Release);
         });
         let mut last_checkpoint = Instant::now();
         let mut scratch = state.clone();
-        // `is_finished` too: a worker that panicked never sets `finished`.
-        while !finished.load(Ordering::Acquire) && !worker.is_finished() {
+        // Until the worker ends, normally or by a panic (turned into an error below).
+        while !worker.is_finished() {
             std::thread::sleep(Duration::from_millis(100));
             let run_done = completed_run.load(Ordering::Relaxed);
             let keep = (hooks.progress)(Progress {
@@ -411,9 +407,7 @@ pub fn run(
             if !keep {
                 hooks.cancel.store(true, Ordering::Relaxed);
             }
-            if last_checkpoint.elapsed() >= opts.checkpoint_every
-                && !finished.load(Ordering::Acquire)
-            {
+            if last_checkpoint.elapsed() >= opts.checkpoint_every && !worker.is_finished() {
                 snapshot(&mut scratch, start.elapsed().as_secs_f64());
                 (hooks.checkpoint)(&scratch);
                 last_checkpoint = Instant::now();
