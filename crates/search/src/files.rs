@@ -328,28 +328,51 @@ pub fn write_ranking(
     for (r, &(id, n)) in ranked.iter().enumerate() {
         let arr = robot.arrangement(id).expect("id in range");
         line.clear();
-        use std::fmt::Write as _;
-        let _ = write!(line, "{},{id},", r + 1);
-        for (k, &a) in arr.anchors[n_loop_cables..].iter().enumerate() {
-            if k > 0 {
-                line.push(' ');
-            }
-            line.push_str(&robot.anchors[a].name);
-        }
-        line.push(',');
-        for (k, &e) in arr.exits.iter().enumerate() {
-            if k > 0 {
-                line.push(' ');
-            }
-            line.push_str(&robot.exits[e].name);
-        }
-        let _ = write!(line, ",{n},");
-        line.push_str(&fmt_f64(n as f64 / points as f64).expect("ratio is finite"));
-        line.push('\n');
+        push_ranking_line(
+            &mut line,
+            r as u64 + 1,
+            id,
+            arr.anchors[n_loop_cables..]
+                .iter()
+                .map(|&a| robot.anchors[a].name.as_str()),
+            arr.exits.iter().map(|&e| robot.exits[e].name.as_str()),
+            n,
+            n as f64 / points as f64,
+        );
         f.write_all(line.as_bytes()).map_err(|e| io(&f, e))?;
     }
     f.commit()?;
     Ok(())
+}
+
+/// Appends one `ranking.csv` row (with its line break): the single format of both writers.
+fn push_ranking_line<'a>(
+    out: &mut String,
+    rank: u64,
+    id: u64,
+    singles: impl Iterator<Item = &'a str>,
+    exits: impl Iterator<Item = &'a str>,
+    n_feasible: u32,
+    ratio: f64,
+) {
+    use std::fmt::Write as _;
+    let _ = write!(out, "{rank},{id},");
+    for (k, name) in singles.enumerate() {
+        if k > 0 {
+            out.push(' ');
+        }
+        out.push_str(name);
+    }
+    out.push(',');
+    for (k, name) in exits.enumerate() {
+        if k > 0 {
+            out.push(' ');
+        }
+        out.push_str(name);
+    }
+    let _ = write!(out, ",{n_feasible},");
+    out.push_str(&fmt_f64(ratio).expect("ratio is finite"));
+    out.push('\n');
 }
 
 /// `ranking.csv` text.
@@ -358,16 +381,14 @@ pub fn ranking_csv(rows: &[RankingRow]) -> String {
     s.push_str(RANKING_HEADER);
     s.push('\n');
     for r in rows {
-        use std::fmt::Write;
-        let _ = writeln!(
-            s,
-            "{},{},{},{},{},{}",
+        push_ranking_line(
+            &mut s,
             r.rank,
             r.id,
-            r.singles.join(" "),
-            r.exits.join(" "),
+            r.singles.iter().map(String::as_str),
+            r.exits.iter().map(String::as_str),
             r.n_feasible,
-            fmt_f64(r.ratio).expect("ratio is finite")
+            r.ratio,
         );
     }
     s
