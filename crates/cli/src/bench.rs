@@ -4,7 +4,7 @@ use crate::commands::{load_robot, resolve};
 use crate::{CmdResult, ConfigArgs, EvalArgs, Failure};
 use cablespace_feasibility::testgen::Rng;
 use cablespace_feasibility::{Problem, by_name, registry};
-use cablespace_search::Evaluator;
+use cablespace_search::{BlockScratch, Evaluator};
 use clap::Subcommand;
 use std::time::Instant;
 
@@ -61,6 +61,9 @@ pub fn run(cmd: BenchCommand) -> CmdResult {
 struct Batch {
     problems: Vec<Problem>,
 }
+
+/// Consecutive work units timed on the search path.
+const SEARCH_UNITS: usize = 4;
 
 fn median(v: &mut [f64]) -> f64 {
     v.sort_by(f64::total_cmp);
@@ -193,16 +196,16 @@ fn feasibility(
             first_error.unwrap_or_default()
         );
     }
-    // The search's own hot loop: work units of CHUNK consecutive arrangements, columns
-    // gathered from the evaluator's table and certificates carried along the grid and from
-    // arrangement to arrangement (`counts_at`). The reference has no reuse: its per-test
-    // time above is its search-path time.
-    let units = n_arr.clamp(1, 8);
-    let chunk = cablespace_search::search::CHUNK;
-    let mut unit_starts = Vec::with_capacity(units);
-    for _ in 0..units {
-        unit_starts.push((rng.next_u64() % total.div_ceil(chunk)) * chunk);
-    }
+    // The search's own hot loop: consecutive work units (chunks of `chunk_len` ids,
+    // evaluated as blocks grid point by grid point with per-point certificate pools, and
+    // certificates carried along the grid by `counts_at`). The reference has no reuse:
+    // its per-test time above is its search-path time. Median over the units; the pools
+    // start empty, as in a fresh search.
+    let chunk = cablespace_search::search::chunk_len(&robot);
+    let n_chunks = total.div_ceil(chunk);
+    let units = SEARCH_UNITS.min(n_chunks as usize);
+    let first = rng.next_u64() % (n_chunks - units as u64 + 1);
+    let never = || false;
     for r in results.iter_mut() {
         let name = r["name"].as_str().unwrap_or("").to_string();
         if name == "reference" {
@@ -211,27 +214,30 @@ fn feasibility(
             continue;
         }
         let mut algo = by_name(&name).map_err(Failure::runtime)?;
+        let mut scratch = BlockScratch::new(&eval);
+        let mut evs = Vec::new();
         let mut per_unit = Vec::with_capacity(units);
-        for &start in &unit_starts {
-            algo.forget();
-            let ids = start..(start + chunk).min(total);
+        let b0 = scratch.stats;
+        for u in 0..units as u64 {
+            let c = first + u;
+            let ids = c * chunk..((c + 1) * chunk).min(total);
             let arrs: Vec<_> = ids
+                .clone()
                 .map(|id| robot.arrangement(id).expect("in range"))
                 .collect();
             let t0 = Instant::now();
-            let mut tests = 0u64;
-            for arr in &arrs {
-                let ev = eval
-                    .evaluate(arr, algo.as_mut(), None)
-                    .map_err(|e| Failure::runtime(format!("{name}: {e}")))?;
-                tests += ev.tested as u64;
-            }
+            eval.evaluate_block(&arrs, algo.as_mut(), &mut scratch, None, &mut evs, &never)
+                .map_err(|e| Failure::runtime(format!("{name}: {}", e.source)))?;
+            let tests: u64 = evs.iter().map(|e| e.tested as u64).sum();
             per_unit.push(t0.elapsed().as_secs_f64() * 1e9 / tests.max(1) as f64);
         }
         let ns = median(&mut per_unit);
+        let decided = (scratch.stats.tests - b0.tests).max(1) as f64;
         r["ns_per_test_search_path"] = serde_json::json!(ns);
         r["speedup_search_path_vs_reference"] =
             serde_json::json!(ref_ns.map(|x| if ns > 0.0 { x / ns } else { 0.0 }));
+        r["search_path_pool_hit_rate"] =
+            serde_json::json!((scratch.stats.pool_hits - b0.pool_hits) as f64 / decided);
     }
     let disagreements: u64 = results
         .iter()

@@ -330,7 +330,9 @@ pub fn search(a: &SearchArgs) -> CmdResult {
     let key = RunKey::new(&eval, &algorithm, top);
     let hash = key.hash();
     let total = robot.arrangements().count();
-    let resumed = files::prepare_dir(&a.out, &hash, shard, total, a.resume).map_err(files_err)?;
+    let chunk = cablespace_search::search::chunk_len(&robot);
+    let resumed =
+        files::prepare_dir(&a.out, &hash, shard, total, chunk, a.resume).map_err(files_err)?;
     if a.resume && resumed.is_none() {
         eprintln!(
             "{}: this search is already complete; nothing to resume",
@@ -338,7 +340,7 @@ pub fn search(a: &SearchArgs) -> CmdResult {
         );
         return Ok(());
     }
-    let state = resumed.unwrap_or_else(|| SearchState::new(total, shard));
+    let state = resumed.unwrap_or_else(|| SearchState::new(total, chunk, shard));
     let cancel = Arc::new(AtomicBool::new(false));
     {
         let c = cancel.clone();

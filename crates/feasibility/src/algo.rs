@@ -144,6 +144,14 @@ pub trait Feasibility: Send {
         self.counts(p, tol)
     }
 
+    /// The verified Farkas certificate behind the last `false` of [`Feasibility::counts`] or
+    /// [`Feasibility::counts_at`], when the algorithm had one (the reuse algorithms: a
+    /// certificate that holds with the margins of [`crate::SplitCert`]). The search keeps
+    /// them per grid point and checks them against other arrangements column by column.
+    fn last_certificate(&self) -> Option<Certificate> {
+        None
+    }
+
     /// Forget the reuse state that follows the grid (called at the start of each
     /// arrangement).
     fn reset(&mut self) {}

@@ -71,6 +71,8 @@ pub struct FastSeidel {
     /// The last [`SLOT_CERTS`] distinct certificates that held at each slot (grid point),
     /// across arrangements, most recent first.
     slots: Vec<[Option<Certificate>; SLOT_CERTS]>,
+    /// The certificate behind the last `false` ([`Feasibility::last_certificate`]).
+    last_cert: Option<Certificate>,
 }
 
 /// Number of certificates kept for reuse.
@@ -111,6 +113,7 @@ impl FastSeidel {
             rows8: Rows8::new(),
             z_prev: None,
             slots: Vec::new(),
+            last_cert: None,
         }
     }
 
@@ -140,6 +143,7 @@ impl FastSeidel {
                             self.certs[0] = Some(c);
                         }
                         self.last_infeasible = true;
+                        self.last_cert = Some(c);
                         return Ok(false);
                     }
                 }
@@ -151,6 +155,7 @@ impl FastSeidel {
                 if let Some(s) = slot {
                     remember(&mut self.slots[s], c);
                 }
+                self.last_cert = Some(c);
                 return Ok(false);
             }
         }
@@ -198,6 +203,7 @@ impl FastSeidel {
                     if let Some(s) = slot {
                         remember(&mut self.slots[s], c);
                     }
+                    self.last_cert = Some(c);
                 }
                 self.last_infeasible = true;
                 Ok(false)
@@ -688,6 +694,7 @@ impl Feasibility for FastSeidel {
         check_problem_fast(p)?;
         check_tol(tol)?;
         self.stats.tests += 1;
+        self.last_cert = None;
         match self.variant {
             Variant::N8 | Variant::R2Reuse if p.n == N8 => {
                 self.counts8(p, tol, self.variant == Variant::R2Reuse, None)
@@ -703,6 +710,7 @@ impl Feasibility for FastSeidel {
         check_problem_fast(p)?;
         check_tol(tol)?;
         self.stats.tests += 1;
+        self.last_cert = None;
         if slot >= self.slots.len() {
             // Grows once per work unit size; never in the steady state.
             self.slots.resize(slot + 1, [None; SLOT_CERTS]);
@@ -713,6 +721,10 @@ impl Feasibility for FastSeidel {
     fn forget(&mut self) {
         self.reset();
         self.slots.clear();
+    }
+
+    fn last_certificate(&self) -> Option<Certificate> {
+        self.last_cert
     }
 
     fn margin(&mut self, p: &Problem) -> Result<f64, FeasibilityError> {
@@ -740,6 +752,7 @@ impl Feasibility for FastSeidel {
     }
 
     fn reset(&mut self) {
+        self.last_cert = None;
         self.certs = [None; NCERT];
         self.last_infeasible = false;
         self.z_prev = None;

@@ -20,6 +20,7 @@
 use crate::algo::Certificate;
 use crate::elim::{Elim, eliminate, solve_dense};
 use crate::problem::Problem;
+use crate::split::{GUARD, STRONG};
 use nalgebra::{Vector3, Vector6};
 
 /// The number of cables of the specialised path.
@@ -445,10 +446,6 @@ pub(crate) fn certificate8(
     }
 }
 
-/// Relative width of the band beyond the tolerance in which a reused certificate is not
-/// trusted (see [`cert_valid8`]).
-const STRONG: f64 = 1e-8;
-
 /// [`Certificate::is_valid`] for `n = 8`, unrolled: `yᵀw − λᵀm_e − (μ + tol·r_d)|λ|₁ >
 /// Σ_j max(g_j (t_min − tol), g_j (t_max + tol)) + guard`, `g = W_TPᵀy + W_SWᵀλ`.
 ///
@@ -530,7 +527,7 @@ pub(crate) fn cert_valid8(c: &Certificate, p: &Problem, tol: f64) -> bool {
         }
         guard += mu * l1;
     }
-    gap > guard * 1e-12 && guard.is_finite()
+    gap > guard * GUARD && guard.is_finite()
 }
 
 /// A necessary condition of [`cert_valid8`] shared by all stored certificates of one

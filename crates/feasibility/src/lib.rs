@@ -33,9 +33,11 @@ mod fast8;
 mod problem;
 mod reference;
 pub mod seidel;
+mod split;
 pub mod testgen;
 
 pub use algo::*;
 pub use fast::{FastSeidel, Variant};
 pub use problem::*;
 pub use reference::Reference;
+pub use split::SplitCert;

@@ -75,7 +75,11 @@ pub fn search(
         let run = cablespace_search::run(
             &eval,
             &opts,
-            SearchState::new(total, Shard::default()),
+            SearchState::new(
+                total,
+                cablespace_search::search::chunk_len(eval.robot()),
+                Shard::default(),
+            ),
             Hooks {
                 cancel: &cancel,
                 progress: &mut on_progress,

@@ -137,6 +137,18 @@ impl Evaluator {
         }
     }
 
+    /// The W_TP column of a cable from exit `exit` to anchor `anchor` at grid point `point`;
+    /// `None` for a zero-length cable.
+    #[inline]
+    pub fn column(&self, exit: usize, anchor: usize, point: usize) -> Option<Vector6<f64>> {
+        match &self.table {
+            Some(table) => table[(exit * self.n_anchors + anchor) * self.grid.len() + point],
+            None => self
+                .robot
+                .cable_column(exit, anchor, &self.grid.point(point)),
+        }
+    }
+
     /// Writes W_TP of arrangement `arr` with the plate at `x` into `p` (any point, not only
     /// grid points). Returns `false` for a zero-length cable.
     pub fn fill_at(&self, p: &mut Problem, arr: &Arrangement, x: &Vector3<f64>) -> bool {

@@ -28,7 +28,8 @@ pub const CHECKPOINT: &str = "checkpoint.bin";
 /// The header of `ranking.csv`.
 pub const RANKING_HEADER: &str = "rank,id,singles,exits,n_feasible,ratio";
 
-const CHECKPOINT_MAGIC: &[u8; 8] = b"CBSPCK01";
+/// Version 02: chunks of `chunk_len` ids (version 01 had 32).
+const CHECKPOINT_MAGIC: &[u8; 8] = b"CBSPCK02";
 
 /// Errors about results directories (bad input: exit code 2 in the CLI).
 #[derive(Debug, thiserror::Error)]
@@ -105,6 +106,7 @@ pub fn prepare_dir(
     hash: &str,
     shard: Shard,
     total: u64,
+    chunk: u64,
     resume: bool,
 ) -> Result<Option<SearchState>, FilesError> {
     let derr = |reason: String| FilesError::Dir {
@@ -151,7 +153,7 @@ pub fn prepare_dir(
         )));
     }
     if checkpoint.exists() {
-        let state = read_checkpoint(&checkpoint, hash, total)?;
+        let state = read_checkpoint(&checkpoint, hash, total, chunk)?;
         if state.shard != shard {
             return Err(derr(format!(
                 "the checkpoint is for shard {}, not {shard}",
@@ -201,6 +203,7 @@ pub fn read_checkpoint(
     path: &Path,
     hash: &str,
     total_expected: u64,
+    chunk: u64,
 ) -> Result<SearchState, FilesError> {
     let corrupt = |reason: &str| FilesError::Corrupt {
         path: path.to_path_buf(),
@@ -215,8 +218,14 @@ pub fn read_checkpoint(
         pos += n;
         Ok(s)
     };
-    if take(8)? != CHECKPOINT_MAGIC {
-        return Err(corrupt("not a cablespace checkpoint"));
+    let magic = take(8)?;
+    if magic != CHECKPOINT_MAGIC {
+        return Err(corrupt(if magic.starts_with(b"CBSPCK") {
+            "a checkpoint of another cablespace version (other work units): start the search \
+             afresh in another --out"
+        } else {
+            "not a cablespace checkpoint"
+        }));
     }
     let h = take(64)?;
     if h != hash.as_bytes() {
@@ -242,7 +251,7 @@ pub fn read_checkpoint(
         return Err(corrupt("header does not describe this search"));
     }
     let shard = Shard { index, count };
-    let mut state = SearchState::new(total, shard);
+    let mut state = SearchState::new(total, chunk, shard);
     let expected_len =
         8 + 64 + 8 + 4 + 4 + 8 + 8 + 8 + state.done.len() + 8 + 4 * state.counts.len();
     if b.len() != expected_len {
@@ -533,6 +542,8 @@ fn summary_json(
             "slot_hits": run.stats.slot_hits,
             "full_solves": run.stats.full_solves,
             "fallbacks": run.stats.fallbacks,
+            "pool_hits": run.pool.pool_hits,
+            "pool_inserts": run.pool.pool_inserts,
         },
         "histogram": {
             "bin_width": 0.05,
@@ -784,6 +795,8 @@ pub fn merge(out: &Path, dirs: &[PathBuf]) -> Result<serde_json::Value, FilesErr
         "slot_hits",
         "full_solves",
         "fallbacks",
+        "pool_hits",
+        "pool_inserts",
     ] {
         merged["certificates_this_run"][k] = json!(sum(&|s| &s["certificates_this_run"][k]));
     }
@@ -808,11 +821,11 @@ pub fn merge(out: &Path, dirs: &[PathBuf]) -> Result<serde_json::Value, FilesErr
 }
 
 /// Ids of a shard, in evaluation order (for tests and tools).
-pub fn shard_ids(total: u64, shard: Shard) -> Vec<u64> {
+pub fn shard_ids(total: u64, chunk: u64, shard: Shard) -> Vec<u64> {
     shard
-        .chunks(total)
+        .chunks(total, chunk)
         .into_iter()
-        .flat_map(|c| chunk_ids(c, total))
+        .flat_map(|c| chunk_ids(c, total, chunk))
         .collect()
 }
 

@@ -3,11 +3,13 @@
 //! their merge, and the result files.
 #![deny(missing_docs)]
 
+pub mod block;
 pub mod eval;
 pub mod files;
 pub mod search;
 pub mod workspace;
 
+pub use block::{BlockScratch, BlockStats};
 pub use eval::{Evaluation, Evaluator};
 pub use search::{Hooks, Progress, SearchOptions, SearchRun, SearchState, Shard, ranking, run};
 pub use workspace::{Workspace, workspace};

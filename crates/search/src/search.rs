@@ -1,13 +1,17 @@
 //! The parallel search over all arrangements (rayon), with exact top-K pruning, shards,
 //! cancellation and checkpoints.
 //!
-//! Work is cut into chunks of [`CHUNK`] consecutive ids; rayon hands chunks to threads one at
-//! a time, so both cores stay busy to the end. Each arrangement is evaluated from a fresh
-//! algorithm state ([`Feasibility::reset`]), so its N_S never depends on which thread ran
-//! it: the ranking is the same for any thread count.
+//! Work is cut into chunks of consecutive ids ([`chunk_len`]: the arrangements that share
+//! their anchors and a prefix of exits), evaluated as blocks ([`crate::block`]); rayon
+//! hands chunks to threads one at a time, so both cores stay busy to the end. An
+//! arrangement's N_S never depends on which thread ran it nor on what that thread ran
+//! before (reused certificates never change an answer): the ranking is the same for any
+//! thread count.
 
-use crate::eval::{Evaluation, Evaluator};
+use crate::block::{BlockScratch, BlockStats};
+use crate::eval::Evaluator;
 use cablespace_feasibility::{FeasibilityError, Stats, by_name};
+use cablespace_model::{Robot, arrangement::falling};
 use rayon::prelude::*;
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
@@ -15,8 +19,23 @@ use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
-/// Arrangements per work unit (and per checkpoint record).
-pub const CHUNK: u64 = 32;
+/// Largest work unit (arrangements).
+pub const MAX_CHUNK: u64 = 1024;
+
+/// Arrangements per work unit (and per checkpoint record) for `robot`: the number of exit
+/// sequences that share their first k exits, for the smallest k that gives at most
+/// [`MAX_CHUNK`] (720 for 8 cables on 8 exits: k = 2). It divides the number of sequences
+/// per subset of singles, so a chunk never mixes two subsets: its arrangements share their
+/// anchors and form a tree of exit prefixes.
+pub fn chunk_len(robot: &Robot) -> u64 {
+    let ne = robot.exits.len() as u64;
+    let nc = robot.cable_count() as u64;
+    (0..=nc)
+        .map(|k| falling(ne.saturating_sub(k), nc - k))
+        .find(|&n| n <= MAX_CHUNK)
+        .unwrap_or(1)
+        .max(1)
+}
 
 /// Marker of a pruned arrangement in [`SearchState::counts`].
 pub const PRUNED: u32 = u32::MAX;
@@ -24,7 +43,8 @@ pub const PRUNED: u32 = u32::MAX;
 /// Marker of an arrangement not evaluated yet.
 pub const PENDING: u32 = u32::MAX - 1;
 
-/// A deterministic 1/N of the arrangements: chunks `c` with `c mod N = I`.
+/// A deterministic 1/N of the arrangements: chunks `c` with `c mod N = I` (chunks of
+/// [`chunk_len`] ids).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct Shard {
     /// I, 0-based.
@@ -60,18 +80,18 @@ impl std::fmt::Display for Shard {
 }
 
 impl Shard {
-    /// The chunk indices of this shard among `total` arrangements.
-    pub fn chunks(&self, total: u64) -> Vec<u64> {
-        let n_chunks = total.div_ceil(CHUNK);
+    /// The chunk indices of this shard among `total` arrangements in chunks of `chunk`.
+    pub fn chunks(&self, total: u64, chunk: u64) -> Vec<u64> {
+        let n_chunks = total.div_ceil(chunk);
         (self.index as u64..n_chunks)
             .step_by(self.count as usize)
             .collect()
     }
 }
 
-/// The ids of chunk `c` among `total` arrangements.
-pub fn chunk_ids(c: u64, total: u64) -> std::ops::Range<u64> {
-    c * CHUNK..((c + 1) * CHUNK).min(total)
+/// The ids of chunk `c` among `total` arrangements in chunks of `chunk`.
+pub fn chunk_ids(c: u64, total: u64, chunk: u64) -> std::ops::Range<u64> {
+    c * chunk..((c + 1) * chunk).min(total)
 }
 
 /// The progress of a search: completed chunks and N_S of every arrangement of the shard.
@@ -80,6 +100,8 @@ pub fn chunk_ids(c: u64, total: u64) -> std::ops::Range<u64> {
 pub struct SearchState {
     /// Total number of arrangements of the robot (N_CL).
     pub total: u64,
+    /// Arrangements per chunk ([`chunk_len`]).
+    pub chunk: u64,
     /// The shard.
     pub shard: Shard,
     /// The shard's chunk indices.
@@ -95,15 +117,17 @@ pub struct SearchState {
 }
 
 impl SearchState {
-    /// A fresh state.
-    pub fn new(total: u64, shard: Shard) -> SearchState {
-        let chunks = shard.chunks(total);
+    /// A fresh state of `total` arrangements in chunks of `chunk` ([`chunk_len`]).
+    pub fn new(total: u64, chunk: u64, shard: Shard) -> SearchState {
+        let chunk = chunk.max(1);
+        let chunks = shard.chunks(total, chunk);
         let n: u64 = chunks
             .iter()
-            .map(|&c| chunk_ids(c, total).count() as u64)
+            .map(|&c| chunk_ids(c, total, chunk).count() as u64)
             .sum();
         SearchState {
             total,
+            chunk,
             shard,
             done: vec![false; chunks.len()],
             chunks,
@@ -119,7 +143,7 @@ impl SearchState {
         let mut o = 0usize;
         for &c in &self.chunks {
             off.push(o);
-            o += chunk_ids(c, self.total).count();
+            o += chunk_ids(c, self.total, self.chunk).count();
         }
         off.push(o);
         off
@@ -147,12 +171,12 @@ impl SearchState {
 
     /// (id, N_S) of every evaluated (not pruned) arrangement.
     pub fn evaluated(&self) -> impl Iterator<Item = (u64, u32)> + '_ {
-        let total = self.total;
+        let (total, chunk) = (self.total, self.chunk);
         let mut k = 0usize;
         self.chunks
             .iter()
             .flat_map(move |&c| {
-                let ids = chunk_ids(c, total);
+                let ids = chunk_ids(c, total, chunk);
                 let start = k;
                 k += ids.clone().count();
                 ids.enumerate().map(move |(j, id)| (id, start + j))
@@ -215,6 +239,8 @@ pub struct SearchRun {
     pub tests_saved: u64,
     /// Algorithm counters of this run.
     pub stats: Stats,
+    /// Certificate-pool counters of this run ([`crate::block`]).
+    pub pool: BlockStats,
     /// Threads used.
     pub threads: usize,
 }
@@ -305,6 +331,8 @@ pub fn run(
     let saved = AtomicU64::new(0);
     let completed_run = AtomicU64::new(0);
     let stats = Mutex::new(Stats::default());
+    let pool_stats = Mutex::new(BlockStats::default());
+    let chunk = state.chunk;
     let failure: Mutex<Option<SearchError>> = Mutex::new(None);
     let stop = AtomicBool::new(false);
     let pending: Vec<usize> = (0..state.chunks.len())
@@ -336,34 +364,41 @@ pub fn run(
         let worker = scope.spawn(|| {
             pool.install(|| {
                 pending.par_iter().with_max_len(1).for_each_init(
-                    || by_name(&opts.algorithm).expect("checked above"),
-                    |algo, &ci| {
+                    || {
+                        let algo = by_name(&opts.algorithm).expect("checked above");
+                        (algo, BlockScratch::new(eval), Vec::new(), Vec::new())
+                    },
+                    |(algo, scratch, arrs, evs), &ci| {
                         if stop.load(Ordering::Relaxed) || hooks.cancel.load(Ordering::Relaxed) {
                             return;
                         }
                         let c = state.chunks[ci];
-                        // A chunk starts from a clean algorithm: its results never depend
-                        // on what the thread ran before.
-                        algo.forget();
+                        let ids = chunk_ids(c, total, chunk);
+                        arrs.clear();
+                        arrs.extend(
+                            ids.clone()
+                                .map(|id| robot.arrangement(id).expect("id in range")),
+                        );
                         let s0 = algo.stats();
-                        let mut local_tests = 0u64;
-                        let mut local_saved = 0u64;
-                        for (j, id) in chunk_ids(c, total).enumerate() {
-                            if hooks.cancel.load(Ordering::Relaxed) || stop.load(Ordering::Relaxed)
-                            {
+                        let b0 = scratch.stats;
+                        let th = topk.as_ref().map(|_| &threshold);
+                        let cancel =
+                            || hooks.cancel.load(Ordering::Relaxed) || stop.load(Ordering::Relaxed);
+                        match eval.evaluate_block(arrs, algo.as_mut(), scratch, th, evs, &cancel) {
+                            Ok(true) => {}
+                            Ok(false) => return,
+                            Err(e) => {
+                                *failure.lock().unwrap() = Some(SearchError::Feasibility {
+                                    id: ids.start + e.index as u64,
+                                    source: e.source,
+                                });
+                                stop.store(true, Ordering::Relaxed);
                                 return;
                             }
-                            let arr = robot.arrangement(id).expect("id in range");
-                            let th = topk.as_ref().map(|_| &threshold);
-                            let ev: Evaluation = match eval.evaluate(&arr, algo.as_mut(), th) {
-                                Ok(ev) => ev,
-                                Err(source) => {
-                                    *failure.lock().unwrap() =
-                                        Some(SearchError::Feasibility { id, source });
-                                    stop.store(true, Ordering::Relaxed);
-                                    return;
-                                }
-                            };
+                        }
+                        let mut local_tests = 0u64;
+                        let mut local_saved = 0u64;
+                        for (j, ev) in evs.iter().enumerate() {
                             local_tests += ev.tested as u64;
                             local_saved += points - ev.tested as u64;
                             let value = if ev.pruned { PRUNED } else { ev.n_feasible };
@@ -378,9 +413,9 @@ pub fn run(
                         tests.fetch_add(local_tests, Ordering::Relaxed);
                         saved.fetch_add(local_saved, Ordering::Relaxed);
                         done[ci].store(true, Ordering::Release);
-                        let n = chunk_ids(c, total).count() as u64;
-                        completed_run.fetch_add(n, Ordering::Relaxed);
+                        completed_run.fetch_add(evs.len() as u64, Ordering::Relaxed);
                         let s1 = algo.stats();
+                        let b1 = scratch.stats;
                         let mut st = stats.lock().unwrap();
                         st.tests += s1.tests - s0.tests;
                         st.feasible_hits += s1.feasible_hits - s0.feasible_hits;
@@ -388,6 +423,10 @@ pub fn run(
                         st.slot_hits += s1.slot_hits - s0.slot_hits;
                         st.full_solves += s1.full_solves - s0.full_solves;
                         st.fallbacks += s1.fallbacks - s0.fallbacks;
+                        let mut pl = pool_stats.lock().unwrap();
+                        pl.tests += b1.tests - b0.tests;
+                        pl.pool_hits += b1.pool_hits - b0.pool_hits;
+                        pl.pool_inserts += b1.pool_inserts - b0.pool_inserts;
                     },
                 );
             });
@@ -448,6 +487,7 @@ pub fn run(
         tests: tests.load(Ordering::Relaxed),
         tests_saved: saved.load(Ordering::Relaxed),
         stats: stats.into_inner().unwrap(),
+        pool: pool_stats.into_inner().unwrap(),
         threads,
     })
 }

@@ -1,0 +1,151 @@
+//! Farkas certificates checked column by column.
+//!
+//! The search meets, at one grid point, thousands of problems that differ only in their
+//! cable columns: the wrench, the bounds and the band are those of the pose, the columns
+//! those of the arrangement. A certificate `(y, λ)` proves such a problem infeasible when
+//! (see [`Certificate`])
+//!
+//! `yᵀw − λᵀm_e − μ'|λ|₁  >  Σ_j max(g_j lo, g_j hi)`,  `g_j = w_jᵀy + s_jᵀλ`,
+//!
+//! and the right-hand side is a **sum over the cables of a function of each cable's own
+//! column** `(w_j, s_j)`. [`SplitCert`] puts the certificate in that form: a
+//! [`SplitCert::term`] per column and a [`SplitCert::bound`], such that
+//!
+//! `Σ_j term(w_j, s_j) < bound`  ⇔  the certificate holds, with the same safety margins as
+//! the reuse check of `seidel2-reuse` (the box widened by a further `1e-8·t_max`, the band
+//! by as much, and a `1e-12` relative rounding guard).
+//!
+//! A search tabulates the terms of a few certificates for every (cable, exit) pair of a
+//! grid point once, and then checks a certificate against an arrangement with n_c table
+//! look-ups and additions, or against a whole subtree of arrangements that share a prefix
+//! of exits with one comparison (an upper bound of the remaining terms).
+
+use crate::algo::Certificate;
+use crate::problem::Problem;
+use nalgebra::{Vector3, Vector6};
+
+/// Relative width of the band beyond the tolerance in which a reused certificate is not
+/// trusted: within it, a full solve (tolerances 1e-10..1e-9·t_max) could answer otherwise,
+/// and reuse must never change an answer.
+pub(crate) const STRONG: f64 = 1e-8;
+
+/// Relative rounding guard of a certificate check.
+pub(crate) const GUARD: f64 = 1e-12;
+
+/// A certificate prepared for the problems of one pose (see the module docs).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SplitCert {
+    y: [f64; 6],
+    l: [f64; 3],
+    ya: [f64; 6],
+    la: [f64; 3],
+    lo: f64,
+    hi: f64,
+    strong: f64,
+    /// `GUARD · max(|lo|, |hi|)`: the guard's factor on `Σ|y_i||w_ij| + Σ|λ_k||s_kj|`.
+    gcol: f64,
+    bound: f64,
+}
+
+impl SplitCert {
+    /// Prepares `c` for the problems that share `p`'s wrench, bounds and band (`p`'s
+    /// columns are not read), relaxed by `tol`. `None` when anything is not finite. In
+    /// platform mode (`p.band` is `None`) `λ` is ignored.
+    pub fn new(c: &Certificate, p: &Problem, tol: f64) -> Option<SplitCert> {
+        let lo = p.t_min - tol;
+        let hi = p.t_max + tol;
+        let y: [f64; 6] = c.y.into();
+        let strong = STRONG * p.t_max.max(1.0);
+        let mut lhs = 0.0;
+        let mut guard = 0.0;
+        for i in 0..6 {
+            lhs += y[i] * p.wrench[i];
+            guard += y[i].abs() * p.wrench[i].abs();
+        }
+        let mut l = [0.0f64; 3];
+        if let Some(b) = &p.band {
+            l = c.lambda.into();
+            let mu = b.mu + tol * b.r_d;
+            let l1 = l[0].abs() + l[1].abs() + l[2].abs();
+            lhs -= l[0] * b.offset[0] + l[1] * b.offset[1] + l[2] * b.offset[2] + mu * l1;
+            guard += l[0].abs() * b.offset[0].abs()
+                + l[1].abs() * b.offset[1].abs()
+                + l[2].abs() * b.offset[2].abs()
+                + mu * l1;
+            lhs -= strong * b.r_d * l1;
+        }
+        let bound = lhs - GUARD * guard;
+        let s = SplitCert {
+            y,
+            l,
+            ya: y.map(f64::abs),
+            la: l.map(f64::abs),
+            lo,
+            hi,
+            strong,
+            gcol: GUARD * hi.abs().max(lo.abs()),
+            bound,
+        };
+        let finite = bound.is_finite()
+            && lo.is_finite()
+            && hi.is_finite()
+            && y.iter().chain(l.iter()).all(|v| v.is_finite());
+        finite.then_some(s)
+    }
+
+    /// The term of one cable with plate column `w` and wrist column `s` (zero in platform
+    /// mode or for a single cable): `max(g lo, g hi) + strong·|g| + guard`, `g = wᵀy + sᵀλ`.
+    #[inline]
+    pub fn term(&self, w: &Vector6<f64>, s: &Vector3<f64>) -> f64 {
+        self.term_with(w, self.wrist(s))
+    }
+
+    /// The wrist part of a cable's term, `(sᵀλ, |s|ᵀ|λ|)`: the same for every exit of the
+    /// cable (see [`SplitCert::term_with`]).
+    #[inline]
+    pub fn wrist(&self, s: &Vector3<f64>) -> (f64, f64) {
+        (
+            s[0] * self.l[0] + s[1] * self.l[1] + s[2] * self.l[2],
+            s[0].abs() * self.la[0] + s[1].abs() * self.la[1] + s[2].abs() * self.la[2],
+        )
+    }
+
+    /// [`SplitCert::term`] with the wrist part computed once ([`SplitCert::wrist`]).
+    #[inline]
+    pub fn term_with(&self, w: &Vector6<f64>, (gs, gsa): (f64, f64)) -> f64 {
+        let y = &self.y;
+        let ya = &self.ya;
+        let g = (w[0] * y[0] + w[1] * y[1])
+            + (w[2] * y[2] + w[3] * y[3])
+            + (w[4] * y[4] + w[5] * y[5])
+            + gs;
+        let ga = (w[0].abs() * ya[0] + w[1].abs() * ya[1])
+            + (w[2].abs() * ya[2] + w[3].abs() * ya[3])
+            + (w[4].abs() * ya[4] + w[5].abs() * ya[5])
+            + gsa;
+        let a = g * self.hi;
+        let b = g * self.lo;
+        (if a > b { a } else { b }) + self.strong * g.abs() + self.gcol * ga
+    }
+
+    /// The bound the sum of the terms must stay below for the certificate to hold.
+    #[inline]
+    pub fn bound(&self) -> f64 {
+        self.bound
+    }
+
+    /// Whether the certificate holds for `p` (its columns summed): the reference use of
+    /// [`SplitCert::term`], for tests.
+    pub fn holds(&self, p: &Problem) -> bool {
+        let mut sum = 0.0;
+        for j in 0..p.n {
+            let w: Vector6<f64> = p.w_tp.column(j).into_owned();
+            let s: Vector3<f64> = match &p.band {
+                Some(b) => b.w_sw.column(j).into_owned(),
+                None => Vector3::zeros(),
+            };
+            sum += self.term(&w, &s);
+        }
+        sum < self.bound
+    }
+}

@@ -1,0 +1,436 @@
+//! Evaluation of a block of arrangements, grid point by grid point, over the tree of their
+//! exit sequences.
+//!
+//! The search's work unit is a block of consecutive arrangement ids with the same anchors
+//! (one subset of single candidates) whose exit sequences are in lexicographic order, so
+//! they form a tree: arrangements that share the first d exits are consecutive. At each grid
+//! point the block is walked in that order with a *pool* of Farkas certificates that held
+//! at this point before (for other arrangements, in this block or earlier ones), each
+//! prepared as a [`SplitCert`]: its term for every (cable, exit) pair is tabulated once,
+//! so along the walk the certificate's sum for the current prefix is one addition per
+//! level, and the prefix sum plus an upper bound of the remaining terms decides a whole
+//! subtree with one comparison. Only the arrangements no pooled certificate decides go to
+//! the feasibility algorithm ([`Feasibility::counts_at`], with the arrangement's index as
+//! slot: it carries certificates from grid point to grid point); the certificate behind a
+//! new infeasible answer ([`Feasibility::last_certificate`]) joins the pool.
+//!
+//! Exactness: a pooled certificate decides an arrangement only when it proves that
+//! arrangement's problem infeasible with the safety margins of [`SplitCert`] (the same as
+//! the algorithm's own reuse), so the answers do not depend on what the pool held, nor on
+//! the thread that ran the block before: N_S is the same as one arrangement at a time.
+
+use crate::eval::{Evaluation, Evaluator};
+use cablespace_feasibility::{Certificate, Feasibility, FeasibilityError, SplitCert};
+use cablespace_model::Arrangement;
+use nalgebra::{Vector3, Vector6};
+use std::sync::atomic::{AtomicU32, Ordering};
+
+/// Certificates kept per grid point.
+pub const POOL: usize = 16;
+
+/// Largest memory the pools of one thread take; beyond (huge grids), no pool.
+const MAX_POOL_BYTES: usize = 256 << 20;
+
+/// The pool lanes of one table entry: one value per pooled certificate.
+type Lanes = [f64; POOL];
+
+/// A failure of the feasibility algorithm on arrangement `index` of a block.
+#[derive(Debug)]
+pub struct BlockError {
+    /// Index of the arrangement in the block.
+    pub index: usize,
+    /// The failure.
+    pub source: FeasibilityError,
+}
+
+/// Counters of block evaluations.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct BlockStats {
+    /// Decisions made (arrangement × grid point, pruned arrangements excluded).
+    pub tests: u64,
+    /// Decisions made by a pooled certificate (or a zero-length cable) without calling the
+    /// algorithm, one by one or a whole subtree at once.
+    pub pool_hits: u64,
+    /// Certificates added to the pools.
+    pub pool_inserts: u64,
+}
+
+/// Per-thread state of block evaluations: the certificate pools of every grid point (kept
+/// from block to block) and scratch space, allocated once.
+pub struct BlockScratch {
+    nc: usize,
+    ne: usize,
+    np: usize,
+    pool: bool,
+    /// Per point: the block generation the pool terms were tabulated for (0: none).
+    key: Vec<u64>,
+    /// The current block's generation: it changes when the anchors or the exits used at
+    /// some depth change (then the pooled terms are tabulated again).
+    generation: u64,
+    anchors: Vec<usize>,
+    /// The exits the block's arrangements use at each depth: `used[used_off[j]..used_off[j + 1]]`.
+    used: Vec<usize>,
+    used_off: Vec<usize>,
+    /// Per point × POOL: the certificates and their last use.
+    certs: Vec<Option<Certificate>>,
+    stamp: Vec<u64>,
+    /// Per point: terms `[cable][exit]`, suffix bounds `[depth]`, bounds.
+    t: Vec<Lanes>,
+    m: Vec<Lanes>,
+    l: Vec<Lanes>,
+    /// Prefix sums `[depth]` along the walk.
+    s: Vec<Lanes>,
+    /// This point's columns `[cable][exit]` (`None`: zero-length cable) and wrist columns.
+    cols: Vec<Option<Vector6<f64>>>,
+    wrist: Vec<Vector3<f64>>,
+    lcp: Vec<usize>,
+    n_feasible: Vec<u32>,
+    tested: Vec<u32>,
+    pruned: Vec<bool>,
+    clock: u64,
+    /// Counters since creation.
+    pub stats: BlockStats,
+}
+
+impl BlockScratch {
+    /// Scratch space for blocks of `eval`'s robot and grid.
+    pub fn new(eval: &Evaluator) -> BlockScratch {
+        let nc = eval.robot().cable_count();
+        let ne = eval.robot().exits.len();
+        let np = eval.grid().len();
+        let bytes = np * (nc * ne + nc + 2) * std::mem::size_of::<Lanes>();
+        let pool = bytes <= MAX_POOL_BYTES;
+        let pts = if pool { np } else { 0 };
+        let mut l = vec![[0.0; POOL]; pts];
+        for v in l.iter_mut() {
+            *v = [f64::NEG_INFINITY; POOL];
+        }
+        let wrist = (0..nc)
+            .map(|j| match &eval.template().band {
+                Some(b) => b.w_sw.column(j).into_owned(),
+                None => Vector3::zeros(),
+            })
+            .collect();
+        BlockScratch {
+            nc,
+            ne,
+            np,
+            pool,
+            key: vec![0; pts],
+            generation: 0,
+            anchors: Vec::new(),
+            used: Vec::new(),
+            used_off: Vec::new(),
+            certs: vec![None; pts * POOL],
+            stamp: vec![0; pts * POOL],
+            t: vec![[0.0; POOL]; pts * nc * ne],
+            m: vec![[0.0; POOL]; pts * (nc + 1)],
+            l,
+            s: vec![[0.0; POOL]; nc + 1],
+            cols: vec![None; nc * ne],
+            wrist,
+            lcp: Vec::new(),
+            n_feasible: Vec::new(),
+            tested: Vec::new(),
+            pruned: Vec::new(),
+            clock: 0,
+            stats: BlockStats::default(),
+        }
+    }
+
+    /// Drops every pooled certificate (the answers never depend on them; for benchmarks
+    /// that measure a cold start).
+    pub fn clear(&mut self) {
+        self.key.fill(0);
+        self.certs.fill(None);
+        self.stamp.fill(0);
+        self.t.fill([0.0; POOL]);
+        self.m.fill([0.0; POOL]);
+        self.l.fill([f64::NEG_INFINITY; POOL]);
+    }
+
+    /// Tabulates pool entry `k` of point `p` for `c` (or empties it), from `cols`.
+    fn tabulate(&mut self, eval: &Evaluator, p: usize, k: usize, c: Option<&Certificate>) {
+        let (nc, ne) = (self.nc, self.ne);
+        let split = c.and_then(|c| SplitCert::new(c, &eval.template(), eval.tol()));
+        let tb = p * nc * ne;
+        let mb = p * (nc + 1);
+        let mut suffix = 0.0;
+        self.m[mb + nc][k] = 0.0;
+        for j in (0..nc).rev() {
+            let mut big = f64::NEG_INFINITY;
+            let ws = split
+                .as_ref()
+                .map_or((0.0, 0.0), |s| s.wrist(&self.wrist[j]));
+            // Only the exits the block uses at this depth are ever read.
+            for &e in &self.used[self.used_off[j]..self.used_off[j + 1]] {
+                let v = match (&split, &self.cols[j * ne + e]) {
+                    (Some(s), Some(w)) => s.term_with(w, ws),
+                    _ => 0.0,
+                };
+                self.t[tb + j * ne + e][k] = v;
+                big = big.max(v);
+            }
+            suffix += big;
+            self.m[mb + j][k] = suffix;
+        }
+        match split {
+            Some(s) if suffix.is_finite() => {
+                self.l[p][k] = s.bound();
+                self.certs[p * POOL + k] = c.copied();
+            }
+            _ => {
+                // Never decides anything.
+                self.l[p][k] = f64::NEG_INFINITY;
+                self.certs[p * POOL + k] = None;
+                for j in 0..=nc {
+                    self.m[mb + j][k] = 0.0;
+                }
+                for v in &mut self.t[tb..tb + nc * ne] {
+                    v[k] = 0.0;
+                }
+            }
+        }
+    }
+
+    /// Adds `c` to the pool of point `p` (replacing the least recently used entry) and
+    /// seeds its prefix sums along `exits`. No-op when it is pooled already.
+    fn insert(&mut self, eval: &Evaluator, p: usize, c: &Certificate, exits: &[usize]) {
+        let base = p * POOL;
+        if self.certs[base..base + POOL].contains(&Some(*c)) {
+            return;
+        }
+        let k = (0..POOL)
+            .min_by_key(|&k| {
+                if self.certs[base + k].is_none() {
+                    0
+                } else {
+                    self.stamp[base + k] + 1
+                }
+            })
+            .expect("POOL > 0");
+        self.tabulate(eval, p, k, Some(c));
+        self.stamp[base + k] = self.clock;
+        self.stats.pool_inserts += 1;
+        let tb = p * self.nc * self.ne;
+        self.s[0][k] = 0.0;
+        for (d, &e) in exits.iter().enumerate() {
+            self.s[d + 1][k] = self.s[d][k] + self.t[tb + d * self.ne + e][k];
+        }
+    }
+
+    /// The first pool entry of point `p` that decides the node with prefix sums `s` and
+    /// suffix bounds `m`, if any.
+    #[inline(always)]
+    fn decides(s: &Lanes, m: &Lanes, l: &Lanes) -> Option<usize> {
+        let mut any = 0u32;
+        for k in 0..POOL {
+            any |= ((s[k] + m[k]) < l[k]) as u32;
+        }
+        if any != 0 {
+            (0..POOL).find(|&k| s[k] + m[k] < l[k])
+        } else {
+            None
+        }
+    }
+}
+
+impl Evaluator {
+    /// Evaluates the block `arrs` (see the module docs) and writes one [`Evaluation`] per
+    /// arrangement into `out`. Arrangements that do not share their anchors are evaluated
+    /// one by one. With `threshold`, arrangements that can
+    /// no longer reach it are pruned (sound for an exact top K). `cancel` is polled once per
+    /// grid point: `Ok(false)` when it stopped the block (then `out` is incomplete), `Ok(true)`
+    /// when the block is complete.
+    #[allow(clippy::too_many_arguments)]
+    pub fn evaluate_block(
+        &self,
+        arrs: &[Arrangement],
+        algo: &mut dyn Feasibility,
+        sc: &mut BlockScratch,
+        threshold: Option<&AtomicU32>,
+        out: &mut Vec<Evaluation>,
+        cancel: &dyn Fn() -> bool,
+    ) -> Result<bool, BlockError> {
+        out.clear();
+        let b = arrs.len();
+        let (nc, ne, np) = (sc.nc, sc.ne, sc.np);
+        let uniform = arrs.iter().all(|a| {
+            a.anchors == arrs[0].anchors && a.exits.len() == nc && a.exits.iter().all(|&e| e < ne)
+        });
+        if b == 0 || !uniform || np != self.grid().len() {
+            for (index, a) in arrs.iter().enumerate() {
+                if cancel() {
+                    return Ok(false);
+                }
+                algo.forget();
+                let ev = self
+                    .evaluate(a, algo, threshold)
+                    .map_err(|source| BlockError { index, source })?;
+                sc.stats.tests += ev.tested as u64;
+                out.push(ev);
+            }
+            return Ok(true);
+        }
+        algo.forget();
+        let anchors = &arrs[0].anchors;
+        // The exits used at each depth; a new generation when they or the anchors change.
+        let mut used = Vec::with_capacity(nc * ne);
+        let mut used_off = Vec::with_capacity(nc + 1);
+        used_off.push(0);
+        for j in 0..nc {
+            let mut seen = 0u128;
+            for a in arrs {
+                seen |= 1u128 << a.exits[j].min(127);
+            }
+            used.extend((0..ne).filter(|&e| e >= 128 || seen & (1u128 << e) != 0));
+            used_off.push(used.len());
+        }
+        if sc.generation == 0
+            || used != sc.used
+            || used_off != sc.used_off
+            || *anchors != sc.anchors
+        {
+            sc.generation += 1;
+            sc.used = used;
+            sc.used_off = used_off;
+            sc.anchors.clone_from(anchors);
+        }
+        let key = sc.generation;
+        sc.lcp.clear();
+        sc.lcp.push(0);
+        for w in arrs.windows(2) {
+            let l = w[0]
+                .exits
+                .iter()
+                .zip(&w[1].exits)
+                .take_while(|(a, b)| a == b);
+            sc.lcp.push(l.count());
+        }
+        sc.n_feasible.clear();
+        sc.n_feasible.resize(b, 0);
+        sc.tested.clear();
+        sc.tested.resize(b, np as u32);
+        sc.pruned.clear();
+        sc.pruned.resize(b, false);
+        let mut prob = self.template();
+        let mut alive = b;
+        for p in 0..np {
+            if cancel() {
+                return Ok(false);
+            }
+            for j in 0..nc {
+                for e in 0..ne {
+                    sc.cols[j * ne + e] = self.column(e, anchors[j], p);
+                }
+            }
+            if sc.pool && sc.key[p] != key {
+                for k in 0..POOL {
+                    let c = sc.certs[p * POOL + k];
+                    sc.tabulate(self, p, k, c.as_ref());
+                }
+                sc.key[p] = key;
+            }
+            let tb = p * nc * ne;
+            let mb = p * (nc + 1);
+            sc.s[0] = [0.0; POOL];
+            let mut i = 0;
+            while i < b {
+                sc.clock += 1;
+                let exits = &arrs[i].exits;
+                // Prefix sums are valid up to the common prefix with the previous
+                // arrangement, whose nodes were checked then.
+                let mut d = sc.lcp[i];
+                let mut decided_at = None;
+                if sc.pool
+                    && i == 0
+                    && let Some(k) = BlockScratch::decides(&sc.s[0], &sc.m[mb], &sc.l[p])
+                {
+                    sc.stamp[p * POOL + k] = sc.clock;
+                    decided_at = Some(0);
+                }
+                while decided_at.is_none() && d < nc {
+                    let e = exits[d];
+                    if sc.cols[d * ne + e].is_none() {
+                        // A zero-length cable: every arrangement with this prefix fails.
+                        decided_at = Some(d + 1);
+                        break;
+                    }
+                    d += 1;
+                    if sc.pool {
+                        let t = sc.t[tb + (d - 1) * ne + e];
+                        let prev = sc.s[d - 1];
+                        let mut s = [0.0; POOL];
+                        for k in 0..POOL {
+                            s[k] = prev[k] + t[k];
+                        }
+                        sc.s[d] = s;
+                        if let Some(k) = BlockScratch::decides(&s, &sc.m[mb + d], &sc.l[p]) {
+                            sc.stamp[p * POOL + k] = sc.clock;
+                            decided_at = Some(d);
+                        }
+                    }
+                }
+                if let Some(depth) = decided_at {
+                    // This arrangement and the following ones that share its first
+                    // `depth` exits are infeasible here.
+                    let mut j = i;
+                    loop {
+                        if !sc.pruned[j] {
+                            sc.stats.pool_hits += 1;
+                        }
+                        j += 1;
+                        if j >= b || sc.lcp[j] < depth {
+                            break;
+                        }
+                    }
+                    i = j;
+                    continue;
+                }
+                if !sc.pruned[i] {
+                    for (j, &e) in exits.iter().enumerate() {
+                        let c = sc.cols[j * ne + e].expect("checked along the walk");
+                        prob.w_tp.set_column(j, &c);
+                    }
+                    // The algorithm's own ring of recent certificates would hold those of
+                    // the previous arrangements at this point: the pool has them already.
+                    algo.reset();
+                    let feasible = algo
+                        .counts_at(&prob, self.tol(), i)
+                        .map_err(|source| BlockError { index: i, source })?;
+                    if feasible {
+                        sc.n_feasible[i] += 1;
+                    } else if sc.pool
+                        && let Some(c) = algo.last_certificate()
+                    {
+                        sc.insert(self, p, &c, exits);
+                    }
+                }
+                i += 1;
+            }
+            if let Some(th) = threshold {
+                let th = th.load(Ordering::Relaxed);
+                let remaining = (np - p - 1) as u32;
+                for i in 0..b {
+                    if !sc.pruned[i] && sc.n_feasible[i] + remaining < th {
+                        sc.pruned[i] = true;
+                        sc.tested[i] = p as u32 + 1;
+                        alive -= 1;
+                    }
+                }
+                if alive == 0 {
+                    break;
+                }
+            }
+        }
+        for i in 0..b {
+            sc.stats.tests += sc.tested[i] as u64;
+            out.push(Evaluation {
+                n_feasible: sc.n_feasible[i],
+                tested: sc.tested[i],
+                pruned: sc.pruned[i],
+            });
+        }
+        Ok(true)
+    }
+}
