@@ -140,3 +140,105 @@ fn search_path_with_certificates_across_arrangements_agrees_with_reference() {
         );
     }
 }
+
+/// The search's block evaluation (grid point by grid point over the exit tree, with
+/// per-point certificate pools carried from block to block) gives exactly the N_S of one
+/// arrangement at a time, in both modes, from a cold pool and from a pool filled by a
+/// block of other anchors; and the pools do decide most points.
+#[test]
+fn block_evaluation_equals_one_arrangement_at_a_time() {
+    use cablespace::feasibility::{DEFAULT_ALGORITHM, by_name};
+    use cablespace::search::BlockScratch;
+    use cablespace::search::search::chunk_len;
+    let robot = Robot::preset("ls2n-psw")
+        .unwrap()
+        .with_overrides(&["workspace.divisions=[6, 6, 6]".parse().unwrap()])
+        .unwrap();
+    let chunk = chunk_len(&robot);
+    assert_eq!(chunk, 720);
+    let never = || false;
+    for mode in [Mode::Hybrid, Mode::Platform] {
+        let eval = Evaluator::new(&robot, mode, &robot.workspace.grid, DEFAULT_TOL);
+        let mut scratch = BlockScratch::new(&eval);
+        let mut algo = by_name(DEFAULT_ALGORITHM).unwrap();
+        let mut single = by_name(DEFAULT_ALGORITHM).unwrap();
+        let mut out = Vec::new();
+        // Block 1677 holds the best arrangement of the default search; block 3 has other
+        // singles (anchors) and fills the pools first.
+        for c in [3u64, 1677, 1678] {
+            let arrs: Vec<_> = (c * chunk..(c + 1) * chunk)
+                .map(|id| robot.arrangement(id).unwrap())
+                .collect();
+            let before = scratch.stats;
+            assert!(
+                eval.evaluate_block(&arrs, algo.as_mut(), &mut scratch, None, &mut out, &never)
+                    .unwrap()
+            );
+            assert_eq!(out.len(), arrs.len());
+            for (k, (arr, ev)) in arrs.iter().zip(&out).enumerate().step_by(7) {
+                single.forget();
+                let one = eval.evaluate(arr, single.as_mut(), None).unwrap();
+                assert_eq!(
+                    *ev,
+                    one,
+                    "{mode} mode, arrangement {}: block vs one at a time",
+                    c * chunk + k as u64
+                );
+            }
+            let st = scratch.stats;
+            let decided = st.tests - before.tests;
+            assert_eq!(decided, arrs.len() as u64 * eval.grid().len() as u64);
+            assert!(
+                (st.pool_hits - before.pool_hits) * 2 > decided,
+                "{mode}: pools decided {} of {decided}",
+                st.pool_hits - before.pool_hits
+            );
+        }
+    }
+}
+
+/// Pruning inside a block is sound: with a threshold, every arrangement that reaches it
+/// is evaluated completely with the same N_S, and a pruned one could not have reached it.
+#[test]
+fn block_pruning_keeps_every_arrangement_that_reaches_the_threshold() {
+    use cablespace::feasibility::{DEFAULT_ALGORITHM, by_name};
+    use cablespace::search::BlockScratch;
+    use std::sync::atomic::AtomicU32;
+    let robot = Robot::preset("ls2n-psw")
+        .unwrap()
+        .with_overrides(&["workspace.divisions=[5, 5, 5]".parse().unwrap()])
+        .unwrap();
+    let eval = Evaluator::new(&robot, Mode::Hybrid, &robot.workspace.grid, DEFAULT_TOL);
+    let arrs: Vec<_> = (1_206_720..1_207_440)
+        .map(|id| robot.arrangement(id).unwrap())
+        .collect();
+    let mut algo = by_name(DEFAULT_ALGORITHM).unwrap();
+    let mut scratch = BlockScratch::new(&eval);
+    let (mut full, mut pruned) = (Vec::new(), Vec::new());
+    let never = || false;
+    eval.evaluate_block(&arrs, algo.as_mut(), &mut scratch, None, &mut full, &never)
+        .unwrap();
+    let mut sorted: Vec<u32> = full.iter().map(|e| e.n_feasible).collect();
+    sorted.sort_unstable();
+    let th = sorted[sorted.len() - 10];
+    let threshold = AtomicU32::new(th);
+    eval.evaluate_block(
+        &arrs,
+        algo.as_mut(),
+        &mut scratch,
+        Some(&threshold),
+        &mut pruned,
+        &never,
+    )
+    .unwrap();
+    let mut n_pruned = 0;
+    for (f, p) in full.iter().zip(&pruned) {
+        if f.n_feasible >= th {
+            assert_eq!(f, p);
+        } else if p.pruned {
+            n_pruned += 1;
+            assert!(p.tested < f.tested);
+        }
+    }
+    assert!(n_pruned > 600, "{n_pruned} pruned");
+}

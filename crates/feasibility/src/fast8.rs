@@ -74,15 +74,20 @@ impl Elim8 {
 pub(crate) fn eliminate_static(p: &Problem, e: &mut Elim8) -> bool {
     let d = p.w_tp.as_slice();
     let mut c = [[0.0f64; 6]; N8 + 1];
-    let mut wmax: f64 = 0.0;
+    // One running maximum per row (independent lanes: a single one is a chain of 48
+    // dependent compares), plain compares (maxsd): the entries are finite (checked before).
+    let mut lane = [0.0f64; 6];
     for j in 0..N8 {
         for i in 0..6 {
             let v = d[6 * j + i];
             c[j][i] = v;
-            // Plain compare (maxsd): the entries are finite (checked before).
             let a = v.abs();
-            wmax = if a > wmax { a } else { wmax };
+            lane[i] = if a > lane[i] { a } else { lane[i] };
         }
+    }
+    let mut wmax: f64 = 0.0;
+    for v in lane {
+        wmax = if v > wmax { v } else { wmax };
     }
     for i in 0..6 {
         c[N8][i] = p.wrench[i];
@@ -480,12 +485,14 @@ pub(crate) fn cert_valid8(c: &Certificate, p: &Problem, tol: f64) -> bool {
             g[j] += s[3 * j] * l[0] + s[3 * j + 1] * l[1] + s[3 * j + 2] * l[2];
         }
     }
-    let mut rhs = 0.0;
+    let mut m = [0.0f64; N8];
     for j in 0..N8 {
         let a = g[j] * hi;
         let b = g[j] * lo;
-        rhs += if a > b { a } else { b };
+        m[j] = if a > b { a } else { b };
     }
+    // A tree, not a chain of dependent additions.
+    let rhs = ((m[0] + m[1]) + (m[2] + m[3])) + ((m[4] + m[5]) + (m[6] + m[7]));
     let gap = lhs - rhs;
     // NaN anywhere (y, λ or the problem) makes this comparison false.
     if !(gap > 0.0) {
@@ -498,7 +505,8 @@ pub(crate) fn cert_valid8(c: &Certificate, p: &Problem, tol: f64) -> bool {
     // results must not depend on which ones it had).
     let strong = STRONG * p.t_max.max(1.0);
     let r_d = p.band.as_ref().map_or(0.0, |b| b.r_d);
-    let gabs: f64 = g.iter().map(|v| v.abs()).sum();
+    let ga = g.map(f64::abs);
+    let gabs = ((ga[0] + ga[1]) + (ga[2] + ga[3])) + ((ga[4] + ga[5]) + (ga[6] + ga[7]));
     let gap = gap - strong * (gabs + r_d * (l[0].abs() + l[1].abs() + l[2].abs()));
     if !(gap > 0.0) {
         return false;

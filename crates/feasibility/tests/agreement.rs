@@ -94,3 +94,66 @@ fn reused_certificates_never_change_an_answer() {
     assert_eq!(disagreements, 0);
     assert!(with.stats().slot_hits > 0, "{:?}", with.stats());
 }
+
+/// The column-separable form of a certificate (what the search's per-point pools check):
+/// it holds wherever the algorithm's own certificate held, and whenever it holds for a
+/// problem with other columns (one or two swapped for columns of other cases), that
+/// problem is infeasible by the `seidel` margin — far from the boundary, never a boundary
+/// point.
+#[test]
+fn split_certificates_are_sound_on_other_columns() {
+    use cablespace_feasibility::SplitCert;
+    use cablespace_feasibility::testgen::{CaseKind, Generator, Rng};
+    let tol = DEFAULT_TOL;
+    let mut generator = Generator::new(11, tol);
+    let mut rng = Rng::new(5);
+    let mut fast = by_name("seidel2-reuse").unwrap();
+    let mut general = by_name("seidel").unwrap();
+    let mut donors = Vec::new();
+    let (mut own, mut tried, mut held) = (0u64, 0u64, 0u64);
+    for _ in 0..20_000 {
+        let case = generator.next_case();
+        let p = case.problem;
+        if case.starts_sequence {
+            fast.reset();
+        }
+        if p.n != 8 || case.kind == CaseKind::Degenerate {
+            continue;
+        }
+        donors.push(p);
+        if donors.len() > 64 {
+            donors.remove(0);
+        }
+        if fast.counts(&p, tol).unwrap() {
+            continue;
+        }
+        let Some(c) = fast.last_certificate() else {
+            continue;
+        };
+        let split = SplitCert::new(&c, &p, tol).expect("finite certificate");
+        assert!(
+            split.holds(&p),
+            "the algorithm's certificate fails its split form"
+        );
+        own += 1;
+        for _ in 0..4 {
+            let mut q = p;
+            for _ in 0..1 + rng.below(2) {
+                let d = &donors[rng.below(donors.len())];
+                let (j, k) = (rng.below(8), rng.below(8));
+                q.w_tp.set_column(j, &d.w_tp.column(k).into_owned());
+                if let (Some(bq), Some(bd)) = (q.band.as_mut(), d.band.as_ref()) {
+                    bq.w_sw.set_column(j, &bd.w_sw.column(k).into_owned());
+                }
+            }
+            tried += 1;
+            if split.holds(&q) {
+                held += 1;
+                let s = general.margin(&q).unwrap();
+                assert!(s < -tol, "split certificate holds but the margin is {s}");
+            }
+        }
+    }
+    println!("{own} certificates, {held} of {tried} modified problems certified");
+    assert!(own > 1000 && held > 100, "{own} {held} {tried}");
+}
