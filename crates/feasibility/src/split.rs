@@ -123,6 +123,20 @@ impl SplitCert {
             + (w[2].abs() * ya[2] + w[3].abs() * ya[3])
             + (w[4].abs() * ya[4] + w[5].abs() * ya[5])
             + gsa;
+        self.finish(g, ga)
+    }
+
+    /// The plate multipliers `y` and their absolute values, for callers that compute
+    /// `g = wᵀy + sᵀλ` and `ga = |w|ᵀ|y| + |s|ᵀ|λ|` of many columns at once
+    /// ([`SplitCert::finish`] then gives each term).
+    #[inline]
+    pub fn plate(&self) -> (&[f64; 6], &[f64; 6]) {
+        (&self.y, &self.ya)
+    }
+
+    /// The term of a column from its `g` and `ga` (see [`SplitCert::plate`]).
+    #[inline]
+    pub fn finish(&self, g: f64, ga: f64) -> f64 {
         let a = g * self.hi;
         let b = g * self.lo;
         (if a > b { a } else { b }) + self.strong * g.abs() + self.gcol * ga

@@ -82,6 +82,15 @@ pub struct BlockScratch {
     s: Vec<Lanes>,
     /// This point's columns `[cable][exit]` (`None`: zero-length cable) and wrist columns.
     cols: Vec<Option<Vector6<f64>>>,
+    /// The same columns by component, `[cable][row][exit block][8]` (zero for a zero-length
+    /// cable), and their absolute values: a certificate's terms for all the exits of a
+    /// cable are then a few vector operations.
+    cx: Vec<f64>,
+    ax: Vec<f64>,
+    /// `ne` rounded up to a multiple of 8 (the exit blocks of `cx`, `ax`).
+    ne8: usize,
+    /// Scratch: the terms of one cable for every exit.
+    gbuf: Vec<f64>,
     wrist: Vec<Vector3<f64>>,
     lcp: Vec<usize>,
     n_feasible: Vec<u32>,
@@ -128,6 +137,10 @@ impl BlockScratch {
             l,
             s: vec![[0.0; POOL]; nc + 1],
             cols: vec![None; nc * ne],
+            cx: vec![0.0; nc * 6 * ne.next_multiple_of(8)],
+            ax: vec![0.0; nc * 6 * ne.next_multiple_of(8)],
+            ne8: ne.next_multiple_of(8),
+            gbuf: vec![0.0; ne.next_multiple_of(8)],
             wrist,
             lcp: Vec::new(),
             n_feasible: Vec::new(),
@@ -157,22 +170,43 @@ impl BlockScratch {
         let mb = p * (nc + 1);
         let mut suffix = 0.0;
         self.m[mb + nc][k] = 0.0;
-        for j in (0..nc).rev() {
-            let mut big = f64::NEG_INFINITY;
-            let ws = split
-                .as_ref()
-                .map_or((0.0, 0.0), |s| s.wrist(&self.wrist[j]));
-            // Only the exits the block uses at this depth are ever read.
-            for &e in &self.used[self.used_off[j]..self.used_off[j + 1]] {
-                let v = match (&split, &self.cols[j * ne + e]) {
-                    (Some(s), Some(w)) => s.term_with(w, ws),
-                    _ => 0.0,
-                };
-                self.t[tb + j * ne + e][k] = v;
-                big = big.max(v);
+        if let Some(sp) = &split {
+            let (y, ya) = sp.plate();
+            let nb = self.ne8 / 8;
+            for j in (0..nc).rev() {
+                let (gs, gsa) = sp.wrist(&self.wrist[j]);
+                // g and ga of eight exits at a time, in registers.
+                for blk in 0..nb {
+                    let mut g = [gs; 8];
+                    let mut ga = [gsa; 8];
+                    for i in 0..6 {
+                        let at = ((j * 6 + i) * nb + blk) * 8;
+                        let row: &[f64; 8] = self.cx[at..at + 8].try_into().expect("8");
+                        let arow: &[f64; 8] = self.ax[at..at + 8].try_into().expect("8");
+                        let (yi, ai) = (y[i], ya[i]);
+                        for e in 0..8 {
+                            g[e] += yi * row[e];
+                            ga[e] += ai * arow[e];
+                        }
+                    }
+                    let out: &mut [f64; 8] = (&mut self.gbuf[blk * 8..blk * 8 + 8])
+                        .try_into()
+                        .expect("8");
+                    for e in 0..8 {
+                        out[e] = sp.finish(g[e], ga[e]);
+                    }
+                }
+                let mut big = f64::NEG_INFINITY;
+                // Only the exits the block uses at this depth are ever read (a zero-length
+                // column is decided before its term is).
+                for &e in &self.used[self.used_off[j]..self.used_off[j + 1]] {
+                    let v = self.gbuf[e];
+                    self.t[tb + j * ne + e][k] = v;
+                    big = if v > big { v } else { big };
+                }
+                suffix += big;
+                self.m[mb + j][k] = suffix;
             }
-            suffix += big;
-            self.m[mb + j][k] = suffix;
         }
         match split {
             Some(s) if suffix.is_finite() => {
@@ -223,11 +257,16 @@ impl BlockScratch {
     /// suffix bounds `m`, if any.
     #[inline(always)]
     fn decides(s: &Lanes, m: &Lanes, l: &Lanes) -> Option<usize> {
-        let mut any = 0u32;
+        // The smallest `s + m − l` over the lanes, in four independent running minima
+        // (minpd); a NaN lane never decides.
+        let mut acc = [f64::INFINITY; 4];
         for k in 0..POOL {
-            any |= ((s[k] + m[k]) < l[k]) as u32;
+            let v = s[k] + m[k] - l[k];
+            let a = &mut acc[k % 4];
+            *a = if v < *a { v } else { *a };
         }
-        if any != 0 {
+        let any = (acc[0] < 0.0) | (acc[1] < 0.0) | (acc[2] < 0.0) | (acc[3] < 0.0);
+        if any {
             (0..POOL).find(|&k| s[k] + m[k] < l[k])
         } else {
             None
@@ -321,7 +360,15 @@ impl Evaluator {
             }
             for j in 0..nc {
                 for e in 0..ne {
-                    sc.cols[j * ne + e] = self.column(e, anchors[j], p);
+                    let c = self.column(e, anchors[j], p);
+                    sc.cols[j * ne + e] = c;
+                    let c = c.unwrap_or_else(Vector6::zeros);
+                    let ne8 = sc.ne8;
+                    for i in 0..6 {
+                        let at = (j * 6 + i) * ne8 + e;
+                        sc.cx[at] = c[i];
+                        sc.ax[at] = c[i].abs();
+                    }
                 }
             }
             if sc.pool && sc.key[p] != key {
