@@ -7,6 +7,9 @@
 //! search does at the start of every arrangement); the throughput is per test, so criterion
 //! reports the time per test. `reference` (clarabel) runs with a small sample size.
 //!
+//! A second group times the search path: one work unit evaluated as a block with the
+//! per-point certificate pools (`search-path/{platform,hybrid}`).
+//!
 //! `cargo bench --bench feasibility` (filter e.g. `-- platform/seidel2-reuse`).
 
 use cablespace::feasibility::testgen::Rng;
@@ -102,5 +105,57 @@ fn bench_feasibility(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, bench_feasibility);
+/// The search path: work units (blocks of 720 arrangements sharing anchors and two exits)
+/// evaluated grid point by grid point with the per-point certificate pools, as the search
+/// runs them. Each iteration is the next of eight consecutive blocks (cycling), so the pools
+/// are warm as in a running search, without replaying one block's own certificates.
+/// Throughput per test (arrangement × grid point).
+fn bench_search_path(c: &mut Criterion) {
+    use cablespace::search::BlockScratch;
+    use cablespace::search::search::chunk_len;
+    let robot = Robot::preset("ls2n-psw").expect("preset ls2n-psw");
+    let chunk = chunk_len(&robot);
+    // From the block of the best arrangement of the default search on.
+    let blocks: Vec<Vec<_>> = (1677..1685)
+        .map(|c: u64| {
+            (c * chunk..(c + 1) * chunk)
+                .map(|id| robot.arrangement(id).expect("arrangement"))
+                .collect()
+        })
+        .collect();
+    let never = || false;
+    for (label, mode) in [("platform", Mode::Platform), ("hybrid", Mode::Hybrid)] {
+        let eval = Evaluator::new(&robot, mode, &robot.workspace.grid, DEFAULT_TOL);
+        let mut group = c.benchmark_group(format!("search-path/{label}"));
+        group.throughput(Throughput::Elements(
+            (blocks[0].len() * eval.grid().len()) as u64,
+        ));
+        group.sample_size(10);
+        group.warm_up_time(Duration::from_secs(1));
+        group.measurement_time(Duration::from_secs(4));
+        let mut alg = cablespace::feasibility::by_name(cablespace::feasibility::DEFAULT_ALGORITHM)
+            .expect("default algorithm");
+        let mut scratch = BlockScratch::new(&eval);
+        let mut out = Vec::new();
+        let mut next = 0;
+        group.bench_function(cablespace::feasibility::DEFAULT_ALGORITHM, |b| {
+            b.iter(|| {
+                next = (next + 1) % blocks.len();
+                eval.evaluate_block(
+                    black_box(&blocks[next]),
+                    alg.as_mut(),
+                    &mut scratch,
+                    None,
+                    &mut out,
+                    &never,
+                )
+                .expect("block");
+                out.iter().map(|e| e.n_feasible).sum::<u32>()
+            });
+        });
+        group.finish();
+    }
+}
+
+criterion_group!(benches, bench_feasibility, bench_search_path);
 criterion_main!(benches);
