@@ -12,11 +12,10 @@ use crate::block::{BlockScratch, BlockStats};
 use crate::eval::Evaluator;
 use cablespace_feasibility::{FeasibilityError, Stats, by_name};
 use cablespace_model::{Robot, arrangement::falling};
-use rayon::prelude::*;
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 use std::sync::Mutex;
-use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
 /// Largest work unit (arrangements).
@@ -362,13 +361,21 @@ pub fn run(
 
     std::thread::scope(|scope| {
         let worker = scope.spawn(|| {
-            pool.install(|| {
-                pending.par_iter().with_max_len(1).for_each_init(
-                    || {
-                        let algo = by_name(&opts.algorithm).expect("checked above");
-                        (algo, BlockScratch::new(eval), Vec::new(), Vec::new())
-                    },
-                    |(algo, scratch, arrs, evs), &ci| {
+            // One worker per pool thread, each with its own algorithm and certificate pools
+            // for the whole run, taking the next pending chunk until none is left (both
+            // cores busy to the end).
+            let next = AtomicUsize::new(0);
+            pool.broadcast(|_| {
+                let mut algo = by_name(&opts.algorithm).expect("checked above");
+                let mut scratch = BlockScratch::new(eval);
+                let (mut arrs, mut evs) = (Vec::new(), Vec::new());
+                loop {
+                    let Some(&ci) = pending.get(next.fetch_add(1, Ordering::Relaxed)) else {
+                        return;
+                    };
+                    {
+                        let (algo, scratch, arrs, evs) =
+                            (&mut algo, &mut scratch, &mut arrs, &mut evs);
                         if stop.load(Ordering::Relaxed) || hooks.cancel.load(Ordering::Relaxed) {
                             return;
                         }
@@ -427,8 +434,8 @@ pub fn run(
                         pl.tests += b1.tests - b0.tests;
                         pl.pool_hits += b1.pool_hits - b0.pool_hits;
                         pl.pool_inserts += b1.pool_inserts - b0.pool_inserts;
-                    },
-                );
+                    }
+                }
             });
         });
         let mut last_checkpoint = Instant::now();
