@@ -90,8 +90,9 @@ pub struct Stats {
     pub feasible_hits: u64,
     /// Tests answered by the previous point's Farkas certificate.
     pub infeasible_hits: u64,
-    /// Tests answered by the certificate that held at the same grid point for the previous
-    /// arrangement of the work unit ([`Feasibility::counts_at`]).
+    /// Tests answered by a certificate that held before at the same slot
+    /// ([`Feasibility::counts_at`]: in the search, for the same arrangement at the previous
+    /// grid points).
     pub slot_hits: u64,
     /// Tests that needed a full solve (elimination and LP).
     pub full_solves: u64,
@@ -134,11 +135,13 @@ pub trait Feasibility: Send {
     /// points, when available).
     fn solve(&mut self, p: &Problem, tol: f64) -> Result<Outcome, FeasibilityError>;
 
-    /// [`Feasibility::counts`] for the problem at `slot` of a work unit: the search calls it
-    /// with the grid-point index, for arrangement after arrangement. An algorithm may keep
-    /// per-slot state (a certificate that held at this grid point for the previous
-    /// arrangement) across [`Feasibility::reset`]; [`Feasibility::forget`] clears it. The
-    /// answer is the same as `counts` (certificates are verified before they are trusted).
+    /// [`Feasibility::counts`] for a problem the caller files under `slot`: problems of one
+    /// slot are alike, so an algorithm may keep per-slot state (the last certificates that
+    /// held there) across [`Feasibility::reset`]; [`Feasibility::forget`] clears it. The
+    /// search's blocks use the arrangement's index in the block (its certificates then
+    /// follow it from grid point to grid point); [`crate::FastSeidel`] on one arrangement's
+    /// grid in the evaluator uses the grid point. The answer is the same as `counts`
+    /// (certificates are verified before they are trusted).
     fn counts_at(&mut self, p: &Problem, tol: f64, slot: usize) -> Result<bool, FeasibilityError> {
         let _ = slot;
         self.counts(p, tol)

@@ -68,8 +68,8 @@ pub struct FastSeidel {
     rows8: Rows8,
     /// Free columns and free tensions of the previous feasible point (n = 8 path).
     z_prev: Option<([usize; 2], [f64; 2])>,
-    /// The last [`SLOT_CERTS`] distinct certificates that held at each slot (grid point),
-    /// across arrangements, most recent first.
+    /// The last [`SLOT_CERTS`] distinct certificates that held at each slot
+    /// ([`Feasibility::counts_at`]), most recent first.
     slots: Vec<[Option<Certificate>; SLOT_CERTS]>,
     /// The certificate behind the last `false` ([`Feasibility::last_certificate`]).
     last_cert: Option<Certificate>,
@@ -78,11 +78,11 @@ pub struct FastSeidel {
 /// Number of certificates kept for reuse.
 const NCERT: usize = 8;
 
-/// Slots (grid points) with per-slot certificates: beyond, `counts_at` is `counts` (keeps
-/// the memory per thread below 45 MB whatever the grid).
+/// Slots with per-slot certificates: beyond, `counts_at` is `counts` (keeps the memory per
+/// thread below 45 MB whatever the grid).
 const MAX_SLOTS: usize = 1 << 17;
 
-/// Certificates kept per slot (grid point) for the next arrangements.
+/// Certificates kept per slot.
 const SLOT_CERTS: usize = 4;
 
 /// Puts `c` first in a slot's list (a no-op when it is first already).

@@ -18,7 +18,9 @@
 //! - `seidel2-reuse` ([`DEFAULT_ALGORITHM`]): `seidel8` plus reuse within an arrangement:
 //!   after an infeasible point the last [`Certificate`]s (Farkas, derived from the ≤ 3
 //!   contradictory half-planes and verified) are checked before any factorisation, and the
-//!   previous feasible point's free tensions start the LP.
+//!   previous feasible point's free tensions start the LP; it exposes the certificate
+//!   behind each infeasible answer ([`Feasibility::last_certificate`]), which the search
+//!   pools per grid point and checks column by column ([`SplitCert`]).
 //!
 //! Redundancy above [`seidel::MAXD`] (margin: `MAXD − 1`) goes to `reference` (counted as
 //! a fallback).

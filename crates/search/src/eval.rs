@@ -162,10 +162,11 @@ impl Evaluator {
     }
 
     /// N_S of one arrangement with algorithm `algo`, in grid order (so that certificates
-    /// carry from point to point, and from arrangement to arrangement at the same grid point
-    /// through [`Feasibility::counts_at`]; the caller calls [`Feasibility::forget`] at the
-    /// start of each work unit). With `threshold`, stops as soon as the arrangement can
-    /// no longer reach `threshold` feasible points (sound pruning for an exact top K).
+    /// carry from point to point, and, with the grid point as slot of
+    /// [`Feasibility::counts_at`], from one call to the next for the same point). The search
+    /// itself evaluates blocks of arrangements ([`Evaluator::evaluate_block`]), with the same
+    /// answers. With `threshold`, stops as soon as the arrangement can no longer reach
+    /// `threshold` feasible points (sound pruning for an exact top K).
     pub fn evaluate(
         &self,
         arr: &Arrangement,
