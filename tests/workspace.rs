@@ -162,6 +162,7 @@ fn block_evaluation_equals_one_arrangement_at_a_time() {
         let mut scratch = BlockScratch::new(&eval);
         let mut algo = by_name(DEFAULT_ALGORITHM).unwrap();
         let mut single = by_name(DEFAULT_ALGORITHM).unwrap();
+        let mut reference = by_name("reference").unwrap();
         let mut out = Vec::new();
         // Block 1677 holds the best arrangement of the default search; block 3 has other
         // singles (anchors) and fills the pools first.
@@ -184,6 +185,18 @@ fn block_evaluation_equals_one_arrangement_at_a_time() {
                     "{mode} mode, arrangement {}: block vs one at a time",
                     c * chunk + k as u64
                 );
+                // And against clarabel, outside the boundary points.
+                if k % 140 == 0 {
+                    let r = workspace(&eval, arr, reference.as_mut()).unwrap();
+                    let diff = (ev.n_feasible as i64 - r.n_feasible() as i64).unsigned_abs();
+                    assert!(
+                        diff as usize <= r.n_boundary(DEFAULT_TOL),
+                        "{mode} mode, arrangement {}: block N_S {} vs reference {}",
+                        c * chunk + k as u64,
+                        ev.n_feasible,
+                        r.n_feasible()
+                    );
+                }
             }
             let st = scratch.stats;
             let decided = st.tests - before.tests;
