@@ -13,7 +13,10 @@ use std::time::Instant;
 pub enum BenchCommand {
     /// Median ns per test of every algorithm on the search's own workload (random
     /// arrangements, every grid point in grid order, so certificates carry from point to
-    /// point), and its agreement with `reference` outside the boundary tolerance.
+    /// point; three timed passes per arrangement, median), and its agreement with
+    /// `reference` outside the boundary tolerance. Also the search path ("search ns"):
+    /// four consecutive work units evaluated as blocks with the per-point certificate
+    /// pools, as `cablespace search` runs them.
     Feasibility {
         /// Number of tests (rounded up to whole arrangements of grid points).
         #[arg(long, default_value_t = 20_000)]
@@ -61,6 +64,9 @@ pub fn run(cmd: BenchCommand) -> CmdResult {
 struct Batch {
     problems: Vec<Problem>,
 }
+
+/// Timed passes over each batch (median).
+const PASSES: usize = 3;
 
 /// Consecutive work units timed on the search path.
 const SEARCH_UNITS: usize = 4;
@@ -145,15 +151,22 @@ fn feasibility(
         let (mut agree, mut disagree, mut boundary) = (0u64, 0u64, 0u64);
         let s0 = algo.stats();
         for (b, refm) in batches.iter().zip(&ref_margin) {
-            algo.reset();
             let mut out = Vec::with_capacity(b.problems.len());
-            let t0 = Instant::now();
-            for p in &b.problems {
-                // The reference's own failures are counted above.
-                let c = algo.counts(std::hint::black_box(p), tol).unwrap_or(false);
-                out.push(c);
+            // PASSES passes over the batch, each from a reset state; the batch's figure is
+            // their median (the first pass also pays for bringing the problems into cache).
+            let mut passes = [0.0f64; PASSES];
+            for pass in passes.iter_mut() {
+                algo.reset();
+                out.clear();
+                let t0 = Instant::now();
+                for p in &b.problems {
+                    // The reference's own failures are counted above.
+                    let c = algo.counts(std::hint::black_box(p), tol).unwrap_or(false);
+                    out.push(c);
+                }
+                *pass = t0.elapsed().as_secs_f64();
             }
-            let dt = t0.elapsed().as_secs_f64();
+            let dt = median(&mut passes);
             if !b.problems.is_empty() {
                 per_batch.push(dt * 1e9 / b.problems.len() as f64);
             }

@@ -127,7 +127,9 @@ impl FastSeidel {
         reuse: bool,
         slot: Option<usize>,
     ) -> Result<bool, FeasibilityError> {
-        if reuse {
+        let has_slot = slot.is_some_and(|s| self.slots[s][0].is_some());
+        let has_ring = self.last_infeasible && self.certs[0].is_some();
+        if reuse && (has_slot || has_ring) {
             let pre = CertPrefilter::new(p, tol);
             // The certificate that held here for the previous arrangement first (one
             // check), then the ring of the previous points' certificates.

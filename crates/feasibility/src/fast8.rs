@@ -97,14 +97,14 @@ pub(crate) fn eliminate_static(p: &Problem, e: &mut Elim8) -> bool {
     let mut prow = [0usize; 6];
     for k in 0..6 {
         let col = c[k];
-        let mut bi = 0;
+        // Branch-free arg-max (the pivot row is data-dependent: branches mispredict).
+        let mut bi = 0usize;
         let mut big = -1.0;
         for i in 0..6 {
             let v = col[i].abs() * rowfree[i];
-            if v > big {
-                big = v;
-                bi = i;
-            }
+            let gt = v > big;
+            big = if gt { v } else { big };
+            bi ^= (bi ^ i) & (gt as usize).wrapping_neg();
         }
         if !(big > thr) {
             return false;
