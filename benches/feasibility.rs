@@ -7,8 +7,8 @@
 //! search does at the start of every arrangement); the throughput is per test, so criterion
 //! reports the time per test. `reference` (clarabel) runs with a small sample size.
 //!
-//! A second group times the search path: one work unit evaluated as a block with the
-//! per-point certificate pools (`search-path/{platform,hybrid}`).
+//! A second group times the search path: work units evaluated as blocks with the per-point
+//! certificate pools (`search-path/{platform,hybrid}`).
 //!
 //! `cargo bench --bench feasibility` (filter e.g. `-- platform/seidel2-reuse`).
 

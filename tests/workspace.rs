@@ -108,8 +108,8 @@ fn zero_length_cable_is_infeasible_not_an_error() {
 
 #[test]
 fn search_path_with_certificates_across_arrangements_agrees_with_reference() {
-    // The search evaluates a work unit of consecutive arrangements and carries
-    // certificates from arrangement to arrangement at the same grid point (counts_at).
+    // One arrangement after another with the grid point as slot: certificates carry
+    // from arrangement to arrangement at the same grid point (counts_at).
     use cablespace::feasibility::by_name;
     let robot = Robot::preset("ls2n-psw")
         .unwrap()

@@ -159,8 +159,8 @@ pub trait Feasibility: Send {
     /// arrangement).
     fn reset(&mut self) {}
 
-    /// Forget everything, per-slot state included (called at the start of each work unit, so
-    /// that results do not depend on which thread ran what before).
+    /// Forget everything, per-slot state included (the search calls it at the start of each
+    /// block, whose slots are new arrangements).
     fn forget(&mut self) {
         self.reset();
     }

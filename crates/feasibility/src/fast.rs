@@ -131,8 +131,8 @@ impl FastSeidel {
         let has_ring = self.last_infeasible && self.certs[0].is_some();
         if reuse && (has_slot || has_ring) {
             let pre = CertPrefilter::new(p, tol);
-            // The certificate that held here for the previous arrangement first (one
-            // check), then the ring of the previous points' certificates.
+            // The certificates that held before at this slot first, then the ring of the
+            // most recent certificates.
             if let Some(s) = slot {
                 for k in 0..SLOT_CERTS {
                     let Some(c) = &self.slots[s][k] else { break };

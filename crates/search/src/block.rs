@@ -28,7 +28,8 @@ use std::sync::atomic::{AtomicU32, Ordering};
 /// Certificates kept per grid point.
 pub const POOL: usize = 16;
 
-/// Largest memory the pools of one thread take; beyond (huge grids), no pool.
+/// Largest memory the pools of one thread take: on huge grids, the grid points beyond it
+/// have no pool (every test there goes to the algorithm).
 const MAX_POOL_BYTES: usize = 256 << 20;
 
 /// The pool lanes of one table entry: one value per pooled certificate.
@@ -61,7 +62,8 @@ pub struct BlockScratch {
     nc: usize,
     ne: usize,
     np: usize,
-    pool: bool,
+    /// Grid points `0..pooled` have a pool (all of them unless the grid is huge).
+    pooled: usize,
     /// Per point: the block generation the pool terms were tabulated for (0: none).
     key: Vec<u64>,
     /// The current block's generation: it changes when the anchors or the exits used at
@@ -107,9 +109,8 @@ impl BlockScratch {
         let nc = eval.robot().cable_count();
         let ne = eval.robot().exits.len();
         let np = eval.grid().len();
-        let bytes = np * (nc * ne + nc + 2) * std::mem::size_of::<Lanes>();
-        let pool = bytes <= MAX_POOL_BYTES;
-        let pts = if pool { np } else { 0 };
+        let per_point = (nc * ne + nc + 2) * std::mem::size_of::<Lanes>();
+        let pts = np.min(MAX_POOL_BYTES / per_point.max(1));
         let mut l = vec![[0.0; POOL]; pts];
         for v in l.iter_mut() {
             *v = [f64::NEG_INFINITY; POOL];
@@ -124,7 +125,7 @@ impl BlockScratch {
             nc,
             ne,
             np,
-            pool,
+            pooled: pts,
             key: vec![0; pts],
             generation: 0,
             anchors: Vec::new(),
@@ -371,7 +372,8 @@ impl Evaluator {
                     }
                 }
             }
-            if sc.pool && sc.key[p] != key {
+            let pool = p < sc.pooled;
+            if pool && sc.key[p] != key {
                 for k in 0..POOL {
                     let c = sc.certs[p * POOL + k];
                     sc.tabulate(self, p, k, c.as_ref());
@@ -389,7 +391,7 @@ impl Evaluator {
                 // arrangement, whose nodes were checked then.
                 let mut d = sc.lcp[i];
                 let mut decided_at = None;
-                if sc.pool
+                if pool
                     && i == 0
                     && let Some(k) = BlockScratch::decides(&sc.s[0], &sc.m[mb], &sc.l[p])
                 {
@@ -404,7 +406,7 @@ impl Evaluator {
                         break;
                     }
                     d += 1;
-                    if sc.pool {
+                    if pool {
                         let t = sc.t[tb + (d - 1) * ne + e];
                         let prev = sc.s[d - 1];
                         let mut s = [0.0; POOL];
@@ -447,9 +449,7 @@ impl Evaluator {
                         .map_err(|source| BlockError { index: i, source })?;
                     if feasible {
                         sc.n_feasible[i] += 1;
-                    } else if sc.pool
-                        && let Some(c) = algo.last_certificate()
-                    {
+                    } else if pool && let Some(c) = algo.last_certificate() {
                         sc.insert(self, p, &c, exits);
                     }
                 }
