@@ -206,3 +206,46 @@ fn results_directories_are_never_clobbered() {
     assert_eq!(o.status.code(), Some(2));
     assert!(!tmp.path().join("k0").exists());
 }
+
+/// A checkpoint is read back as written; one of the previous format (CBSPCK01, chunks of 32
+/// ids), one with other work units, or one whose complete chunks lack results is refused
+/// with its reason, never resumed.
+#[test]
+fn checkpoints_of_other_formats_or_inconsistent_ones_are_refused() {
+    use cablespace::search::files::{read_checkpoint, write_checkpoint};
+    use cablespace::search::search::PENDING;
+    use cablespace::search::{SearchState, Shard};
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("checkpoint.bin");
+    let hash = "ab".repeat(32);
+    let (total, chunk) = (10_000u64, 720u64);
+    let mut state = SearchState::new(total, chunk, Shard { index: 1, count: 3 });
+    state.done[0] = true;
+    for c in state.counts.iter_mut().take(chunk as usize) {
+        *c = 7;
+    }
+    state.elapsed = 1.5;
+    state.tests = 42;
+    write_checkpoint(&path, &hash, &state).unwrap();
+    assert_eq!(read_checkpoint(&path, &hash, total, chunk).unwrap(), state);
+    let reason =
+        |r: Result<SearchState, cablespace::search::files::FilesError>| r.unwrap_err().to_string();
+    // Other work units.
+    assert!(
+        reason(read_checkpoint(&path, &hash, total, 32)).contains("does not describe"),
+        "chunk size"
+    );
+    // The previous format.
+    let good = std::fs::read(&path).unwrap();
+    let mut old = good.clone();
+    old[..8].copy_from_slice(b"CBSPCK01");
+    std::fs::write(&path, &old).unwrap();
+    let r = reason(read_checkpoint(&path, &hash, total, chunk));
+    assert!(r.contains("another cablespace version"), "{r}");
+    // A complete chunk without all its results.
+    let mut bad = state.clone();
+    bad.counts[3] = PENDING;
+    write_checkpoint(&path, &hash, &bad).unwrap();
+    let r = reason(read_checkpoint(&path, &hash, total, chunk));
+    assert!(r.contains("lacks results"), "{r}");
+}

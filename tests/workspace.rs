@@ -245,13 +245,56 @@ fn block_pruning_keeps_every_arrangement_that_reaches_the_threshold() {
     )
     .unwrap();
     let mut n_pruned = 0;
-    for (f, p) in full.iter().zip(&pruned) {
+    let mut single = by_name(DEFAULT_ALGORITHM).unwrap();
+    for (k, (f, p)) in full.iter().zip(&pruned).enumerate() {
         if f.n_feasible >= th {
             assert_eq!(f, p);
         } else if p.pruned {
             n_pruned += 1;
             assert!(p.tested < f.tested);
         }
+        // The same pruning as one arrangement at a time.
+        if k % 9 == 0 {
+            single.forget();
+            let one = eval
+                .evaluate(&arrs[k], single.as_mut(), Some(&threshold))
+                .unwrap();
+            assert_eq!(*p, one, "arrangement {k} of the block");
+        }
     }
     assert!(n_pruned > 600, "{n_pruned} pruned");
+}
+
+/// A scratch built for one evaluator and handed another one (here: hybrid tables, then a
+/// platform evaluator of the same robot and grid) rebuilds its tables instead of reusing
+/// certificates that hold only with the wrist band.
+#[test]
+fn block_scratch_follows_its_evaluator() {
+    use cablespace::feasibility::{DEFAULT_ALGORITHM, by_name};
+    use cablespace::search::BlockScratch;
+    let robot = Robot::preset("ls2n-psw")
+        .unwrap()
+        .with_overrides(&["workspace.divisions=[5, 5, 5]".parse().unwrap()])
+        .unwrap();
+    let arrs: Vec<_> = (1_206_720..1_207_440)
+        .map(|id| robot.arrangement(id).unwrap())
+        .collect();
+    let never = || false;
+    let platform = Evaluator::new(&robot, Mode::Platform, &robot.workspace.grid, DEFAULT_TOL);
+    let hybrid = Evaluator::new(&robot, Mode::Hybrid, &robot.workspace.grid, DEFAULT_TOL);
+    let mut algo = by_name(DEFAULT_ALGORITHM).unwrap();
+    let mut scratch = BlockScratch::new(&hybrid);
+    let (mut a, mut b) = (Vec::new(), Vec::new());
+    hybrid
+        .evaluate_block(&arrs, algo.as_mut(), &mut scratch, None, &mut a, &never)
+        .unwrap();
+    platform
+        .evaluate_block(&arrs, algo.as_mut(), &mut scratch, None, &mut a, &never)
+        .unwrap();
+    let mut fresh = BlockScratch::new(&platform);
+    platform
+        .evaluate_block(&arrs, algo.as_mut(), &mut fresh, None, &mut b, &never)
+        .unwrap();
+    assert_eq!(a, b);
+    assert!(a.iter().any(|e| e.n_feasible > 0));
 }

@@ -12,8 +12,9 @@
 //! [`SplitCert::term`] per column and a [`SplitCert::bound`], such that
 //!
 //! `Σ_j term(w_j, s_j) < bound`  ⇔  the certificate holds, with the same safety margins as
-//! the reuse check of `seidel2-reuse` (the box widened by a further `1e-8·t_max`, the band
-//! by as much, and a `1e-12` relative rounding guard).
+//! the reuse check of `seidel2-reuse` (the box widened by a further
+//! `1e-8·max(t_max, 1)`, the band by as much, and a `1e-12` relative rounding guard), up to
+//! the order of the summation.
 //!
 //! A search tabulates the terms of a few certificates for every (cable, exit) pair of a
 //! grid point once, and then checks a certificate against an arrangement with n_c table
@@ -93,8 +94,9 @@ impl SplitCert {
         finite.then_some(s)
     }
 
-    /// The term of one cable with plate column `w` and wrist column `s` (zero in platform
-    /// mode or for a single cable): `max(g lo, g hi) + strong·|g| + guard`, `g = wᵀy + sᵀλ`.
+    /// The term of one cable with plate column `w` and wrist column `s` (`s` is zero in
+    /// platform mode and for a single cable): `max(g lo, g hi) + strong·|g| + guard`,
+    /// `g = wᵀy + sᵀλ`.
     #[inline]
     pub fn term(&self, w: &Vector6<f64>, s: &Vector3<f64>) -> f64 {
         self.term_with(w, self.wrist(s))
@@ -161,5 +163,68 @@ impl SplitCert {
             sum += self.term(&w, &s);
         }
         sum < self.bound
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::SplitCert;
+    use crate::fast8::cert_valid8;
+    use crate::problem::DEFAULT_TOL;
+    use crate::testgen::{CaseKind, Generator, Rng};
+    use crate::{FastSeidel, Feasibility, Variant};
+
+    /// The split form decides exactly as the algorithm's own check, on the problem the
+    /// certificate came from and on problems with columns of other cases swapped in; and in
+    /// platform mode a certificate's λ is ignored by both.
+    #[test]
+    fn split_form_decides_as_the_reuse_check() {
+        let tol = DEFAULT_TOL;
+        let mut generator = Generator::new(3, tol);
+        let mut rng = Rng::new(9);
+        let mut fast = FastSeidel::new(Variant::R2Reuse);
+        let mut donors = Vec::new();
+        let (mut compared, mut held) = (0u64, 0u64);
+        for _ in 0..20_000 {
+            let case = generator.next_case();
+            let p = case.problem;
+            if case.starts_sequence {
+                fast.reset();
+            }
+            if p.n != 8 || case.kind == CaseKind::Degenerate {
+                continue;
+            }
+            donors.push(p);
+            if donors.len() > 64 {
+                donors.remove(0);
+            }
+            if fast.counts(&p, tol).unwrap() {
+                continue;
+            }
+            let Some(mut c) = fast.last_certificate() else {
+                continue;
+            };
+            if p.band.is_none() {
+                // Platform: λ must play no part.
+                c.lambda = nalgebra::Vector3::new(3.0, -2.0, 1.0);
+            }
+            let split = SplitCert::new(&c, &p, tol).unwrap();
+            for k in 0..5 {
+                let mut q = p;
+                if k > 0 {
+                    let d = &donors[rng.below(donors.len())];
+                    let (j, i) = (rng.below(8), rng.below(8));
+                    q.w_tp.set_column(j, &d.w_tp.column(i).into_owned());
+                    if let (Some(bq), Some(bd)) = (q.band.as_mut(), d.band.as_ref()) {
+                        bq.w_sw.set_column(j, &bd.w_sw.column(i).into_owned());
+                    }
+                }
+                let a = split.holds(&q);
+                assert_eq!(a, cert_valid8(&c, &q, tol), "case {compared}, swap {k}");
+                compared += 1;
+                held += a as u64;
+            }
+        }
+        assert!(compared > 10_000 && held > 1_000, "{compared} {held}");
     }
 }

@@ -59,6 +59,8 @@ pub struct BlockStats {
 /// Per-thread state of block evaluations: the certificate pools of every grid point (kept
 /// from block to block) and scratch space, allocated once.
 pub struct BlockScratch {
+    /// The [`Evaluator::id`] the tables belong to (another evaluator rebuilds them).
+    eval_id: u64,
     nc: usize,
     ne: usize,
     np: usize,
@@ -109,7 +111,9 @@ impl BlockScratch {
         let nc = eval.robot().cable_count();
         let ne = eval.robot().exits.len();
         let np = eval.grid().len();
-        let per_point = (nc * ne + nc + 2) * std::mem::size_of::<Lanes>();
+        let per_point = (nc * ne + nc + 2) * std::mem::size_of::<Lanes>()
+            + POOL * (std::mem::size_of::<Option<Certificate>>() + 8)
+            + 8;
         let pts = np.min(MAX_POOL_BYTES / per_point.max(1));
         let mut l = vec![[0.0; POOL]; pts];
         for v in l.iter_mut() {
@@ -122,6 +126,7 @@ impl BlockScratch {
             })
             .collect();
         BlockScratch {
+            eval_id: eval.id(),
             nc,
             ne,
             np,
@@ -199,11 +204,12 @@ impl BlockScratch {
                 }
                 let mut big = f64::NEG_INFINITY;
                 // Only the exits the block uses at this depth are ever read (a zero-length
-                // column is decided before its term is).
+                // column is decided before its term is). A NaN term makes `big`, hence the
+                // suffix bound, NaN: the lane is then disabled below.
                 for &e in &self.used[self.used_off[j]..self.used_off[j + 1]] {
                     let v = self.gbuf[e];
                     self.t[tb + j * ne + e][k] = v;
-                    big = if v > big { v } else { big };
+                    big = if v > big || v.is_nan() { v } else { big };
                 }
                 suffix += big;
                 self.m[mb + j][k] = suffix;
@@ -293,12 +299,22 @@ impl Evaluator {
         cancel: &dyn Fn() -> bool,
     ) -> Result<bool, BlockError> {
         out.clear();
+        if sc.eval_id != self.id() {
+            // Tables of another robot, mode, grid or tolerance: never reused.
+            let stats = sc.stats;
+            *sc = BlockScratch::new(self);
+            sc.stats = stats;
+        }
         let b = arrs.len();
         let (nc, ne, np) = (sc.nc, sc.ne, sc.np);
         let uniform = arrs.iter().all(|a| {
-            a.anchors == arrs[0].anchors && a.exits.len() == nc && a.exits.iter().all(|&e| e < ne)
+            a.anchors == arrs[0].anchors
+                && a.anchors.len() == nc
+                && a.exits.len() == nc
+                && a.exits.iter().all(|&e| e < ne)
+                && a.anchors.iter().all(|&k| k < self.robot().anchors.len())
         });
-        if b == 0 || !uniform || np != self.grid().len() {
+        if b == 0 || !uniform {
             for (index, a) in arrs.iter().enumerate() {
                 if cancel() {
                     return Ok(false);

@@ -8,7 +8,10 @@
 use cablespace_feasibility::{Band, Feasibility, FeasibilityError, MAX_CABLES, Problem};
 use cablespace_model::{Arrangement, Grid, Mode, Robot};
 use nalgebra::{SMatrix, Vector3, Vector6};
-use std::sync::atomic::{AtomicU32, Ordering};
+use std::sync::atomic::{AtomicU32, AtomicU64, Ordering};
+
+/// Source of [`Evaluator`] identities.
+static NEXT_ID: AtomicU64 = AtomicU64::new(1);
 
 /// Largest column table kept in memory (bytes); bigger grids compute columns on the fly.
 pub const MAX_TABLE_BYTES: usize = 192 << 20;
@@ -26,6 +29,9 @@ pub struct Evaluator {
     /// the hardware prefetcher follows (point-major, every access was a cache miss).
     table: Option<Vec<Option<Vector6<f64>>>>,
     template: Problem,
+    /// Unique per construction (clones share it: same contents): what a
+    /// [`crate::BlockScratch`] was built for.
+    id: u64,
 }
 
 /// The result of one arrangement over the grid.
@@ -87,7 +93,13 @@ impl Evaluator {
             n_anchors,
             table,
             template,
+            id: NEXT_ID.fetch_add(1, Ordering::Relaxed),
         }
+    }
+
+    /// The identity of this evaluator (shared by its clones).
+    pub fn id(&self) -> u64 {
+        self.id
     }
 
     /// The robot.

@@ -5,7 +5,7 @@
 //! `best_workspace.csv` depend only on the inputs; timings live in `summary.json`.
 
 use crate::eval::Evaluator;
-use crate::search::{Progress, SearchRun, SearchState, Shard, chunk_ids, ranking};
+use crate::search::{PENDING, Progress, SearchRun, SearchState, Shard, chunk_ids, ranking};
 use crate::workspace::{Workspace, workspace};
 use cablespace_feasibility::by_name;
 use cablespace_model::{Mode, Robot};
@@ -28,7 +28,7 @@ pub const CHECKPOINT: &str = "checkpoint.bin";
 /// The header of `ranking.csv`.
 pub const RANKING_HEADER: &str = "rank,id,singles,exits,n_feasible,ratio";
 
-/// Version 02: chunks of `chunk_len` ids (version 01 had 32).
+/// Version 02: chunks of `chunk_len` ids, recorded in the header (version 01 had 32).
 const CHECKPOINT_MAGIC: &[u8; 8] = b"CBSPCK02";
 
 /// Errors about results directories (bad input: exit code 2 in the CLI).
@@ -74,6 +74,8 @@ pub struct RunKey {
     pub tol: f64,
     /// `--top`.
     pub top: Option<usize>,
+    /// Arrangements per work unit (shards and checkpoints are made of them).
+    pub chunk: u64,
 }
 
 impl RunKey {
@@ -87,6 +89,7 @@ impl RunKey {
             algorithm: algorithm.to_string(),
             tol: eval.tol(),
             top,
+            chunk: crate::search::chunk_len(eval.robot()),
         }
     }
 
@@ -185,6 +188,7 @@ pub fn write_checkpoint(path: &Path, hash: &str, state: &SearchState) -> Result<
     b.extend_from_slice(&state.total.to_le_bytes());
     b.extend_from_slice(&state.shard.index.to_le_bytes());
     b.extend_from_slice(&state.shard.count.to_le_bytes());
+    b.extend_from_slice(&state.chunk.to_le_bytes());
     b.extend_from_slice(&state.elapsed.to_le_bytes());
     b.extend_from_slice(&state.tests.to_le_bytes());
     b.extend_from_slice(&(state.done.len() as u64).to_le_bytes());
@@ -245,15 +249,16 @@ pub fn read_checkpoint(
     let total = u64_of(take(8)?);
     let index = u32_of(take(4)?);
     let count = u32_of(take(4)?);
+    let chunk_found = u64_of(take(8)?);
     let elapsed = f64::from_le_bytes(take(8)?.try_into().expect("8 bytes"));
     let tests = u64_of(take(8)?);
-    if total != total_expected || count == 0 || index >= count {
+    if total != total_expected || count == 0 || index >= count || chunk_found != chunk {
         return Err(corrupt("header does not describe this search"));
     }
     let shard = Shard { index, count };
     let mut state = SearchState::new(total, chunk, shard);
     let expected_len =
-        8 + 64 + 8 + 4 + 4 + 8 + 8 + 8 + state.done.len() + 8 + 4 * state.counts.len();
+        8 + 64 + 8 + 4 + 4 + 8 + 8 + 8 + 8 + state.done.len() + 8 + 4 * state.counts.len();
     if b.len() != expected_len {
         return Err(corrupt("wrong length"));
     }
@@ -268,10 +273,20 @@ pub fn read_checkpoint(
     }
     let raw = take(nc * 4)?.to_vec();
     for (i, d) in done.iter().enumerate() {
-        state.done[i] = *d != 0;
+        if *d > 1 {
+            return Err(corrupt("bad chunk flag"));
+        }
+        state.done[i] = *d == 1;
     }
     for (i, c) in raw.chunks_exact(4).enumerate() {
         state.counts[i] = u32_of(c);
+    }
+    // A complete chunk has a result for every arrangement.
+    let offsets = state.offsets();
+    for (i, &d) in state.done.iter().enumerate() {
+        if d && state.counts[offsets[i]..offsets[i + 1]].contains(&PENDING) {
+            return Err(corrupt("a complete chunk lacks results"));
+        }
     }
     state.elapsed = elapsed;
     state.tests = tests;

@@ -137,7 +137,7 @@ impl SearchState {
     }
 
     /// Offsets of each chunk in `counts`.
-    fn offsets(&self) -> Vec<usize> {
+    pub(crate) fn offsets(&self) -> Vec<usize> {
         let mut off = Vec::with_capacity(self.chunks.len() + 1);
         let mut o = 0usize;
         for &c in &self.chunks {
@@ -263,6 +263,17 @@ pub enum SearchError {
     Internal(String),
 }
 
+/// Sets the flag when dropped during a panic (a worker's unwinding stops the others).
+struct StopOnPanic<'a>(&'a AtomicBool);
+
+impl Drop for StopOnPanic<'_> {
+    fn drop(&mut self) {
+        if std::thread::panicking() {
+            self.0.store(true, Ordering::Relaxed);
+        }
+    }
+}
+
 /// Top-K threshold: the K-th best N_S among completed arrangements.
 struct TopK {
     k: usize,
@@ -294,6 +305,9 @@ pub fn run(
     by_name(&opts.algorithm).map_err(|e| SearchError::Options(e.to_string()))?;
     if opts.top == Some(0) {
         return Err(SearchError::Options("--top must be at least 1".into()));
+    }
+    if opts.threads == Some(0) {
+        return Err(SearchError::Options("threads must be at least 1".into()));
     }
     let threads = opts
         .threads
@@ -366,13 +380,18 @@ pub fn run(
             // cores busy to the end).
             let next = AtomicUsize::new(0);
             pool.broadcast(|_| {
+                // A panic here stops the other workers too (rayon reports it only once
+                // every worker has returned).
+                let _stop_on_panic = StopOnPanic(&stop);
+                let take = || pending.get(next.fetch_add(1, Ordering::Relaxed)).copied();
+                // State allocated only by a worker that gets a chunk.
+                let Some(mut ci) = take() else {
+                    return;
+                };
                 let mut algo = by_name(&opts.algorithm).expect("checked above");
                 let mut scratch = BlockScratch::new(eval);
                 let (mut arrs, mut evs) = (Vec::new(), Vec::new());
                 loop {
-                    let Some(&ci) = pending.get(next.fetch_add(1, Ordering::Relaxed)) else {
-                        return;
-                    };
                     {
                         let (algo, scratch, arrs, evs) =
                             (&mut algo, &mut scratch, &mut arrs, &mut evs);
@@ -395,10 +414,14 @@ pub fn run(
                             Ok(true) => {}
                             Ok(false) => return,
                             Err(e) => {
-                                *failure.lock().unwrap() = Some(SearchError::Feasibility {
-                                    id: ids.start + e.index as u64,
-                                    source: e.source,
-                                });
+                                // The first failure is the one reported.
+                                failure
+                                    .lock()
+                                    .unwrap()
+                                    .get_or_insert(SearchError::Feasibility {
+                                        id: ids.start + e.index as u64,
+                                        source: e.source,
+                                    });
                                 stop.store(true, Ordering::Relaxed);
                                 return;
                             }
@@ -434,6 +457,10 @@ pub fn run(
                         pl.tests += b1.tests - b0.tests;
                         pl.pool_hits += b1.pool_hits - b0.pool_hits;
                         pl.pool_inserts += b1.pool_inserts - b0.pool_inserts;
+                    }
+                    match take() {
+                        Some(c) => ci = c,
+                        None => return,
                     }
                 }
             });
