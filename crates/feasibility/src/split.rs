@@ -171,8 +171,7 @@ mod tests {
     use super::SplitCert;
     use crate::fast8::cert_valid8;
     use crate::problem::DEFAULT_TOL;
-    use crate::testgen::{CaseKind, Generator, Rng};
-    use crate::{FastSeidel, Feasibility, Variant};
+    use crate::testgen::{Rng, certified_cases, swap_column};
 
     /// The split form decides exactly as the algorithm's own check, on the problem the
     /// certificate came from and on problems with columns of other cases swapped in; and in
@@ -180,45 +179,23 @@ mod tests {
     #[test]
     fn split_form_decides_as_the_reuse_check() {
         let tol = DEFAULT_TOL;
-        let mut generator = Generator::new(3, tol);
+        let cases = certified_cases(3, tol, 20_000);
         let mut rng = Rng::new(9);
-        let mut fast = FastSeidel::new(Variant::R2Reuse);
-        let mut donors = Vec::new();
         let (mut compared, mut held) = (0u64, 0u64);
-        for _ in 0..20_000 {
-            let case = generator.next_case();
-            let p = case.problem;
-            if case.starts_sequence {
-                fast.reset();
-            }
-            if p.n != 8 || case.kind == CaseKind::Degenerate {
-                continue;
-            }
-            donors.push(p);
-            if donors.len() > 64 {
-                donors.remove(0);
-            }
-            if fast.counts(&p, tol).unwrap() {
-                continue;
-            }
-            let Some(mut c) = fast.last_certificate() else {
-                continue;
-            };
+        for (p, c) in &cases {
+            let mut c = *c;
             if p.band.is_none() {
                 // Platform: λ must play no part.
                 c.lambda = nalgebra::Vector3::new(3.0, -2.0, 1.0);
             }
-            let split = SplitCert::new(&c, &p, tol).unwrap();
+            let split = SplitCert::new(&c, p, tol).unwrap();
             for k in 0..5 {
-                let mut q = p;
-                if k > 0 {
-                    let d = &donors[rng.below(donors.len())];
-                    let (j, i) = (rng.below(8), rng.below(8));
-                    q.w_tp.set_column(j, &d.w_tp.column(i).into_owned());
-                    if let (Some(bq), Some(bd)) = (q.band.as_mut(), d.band.as_ref()) {
-                        bq.w_sw.set_column(j, &bd.w_sw.column(i).into_owned());
-                    }
-                }
+                let q = if k == 0 {
+                    *p
+                } else {
+                    let d = &cases[rng.below(cases.len())].0;
+                    swap_column(p, d, rng.below(8), rng.below(8))
+                };
                 let a = split.holds(&q);
                 assert_eq!(a, cert_valid8(&c, &q, tol), "case {compared}, swap {k}");
                 compared += 1;

@@ -3,7 +3,7 @@
 //! near-boundary and degenerate cases, and [`agreement_run`], which compares algorithms
 //! with `reference`.
 
-use crate::algo::{Feasibility, Stats, by_name, check_tensions};
+use crate::algo::{Certificate, Feasibility, Stats, by_name, check_tensions};
 use crate::fast::{FastSeidel, Variant};
 use crate::problem::{Band, FeasibilityError, MAX_CABLES, Problem, Verdict};
 use nalgebra::{Matrix3, SMatrix, Vector3, Vector6};
@@ -747,4 +747,40 @@ pub fn agreement_run(
         r.stats = a.stats();
     }
     Ok(rep)
+}
+
+/// The infeasible `n = 8` cases (walk and near-boundary ones) among `cases` generated from
+/// `seed`, each with the certificate `seidel2-reuse` answered with
+/// ([`Feasibility::last_certificate`]).
+pub fn certified_cases(seed: u64, tol: f64, cases: usize) -> Vec<(Problem, Certificate)> {
+    let mut generator = Generator::new(seed, tol);
+    let mut fast = FastSeidel::new(Variant::R2Reuse);
+    let mut out = Vec::new();
+    for _ in 0..cases {
+        let case = generator.next_case();
+        if case.starts_sequence {
+            fast.reset();
+        }
+        let p = case.problem;
+        if p.n != 8 || case.kind == CaseKind::Degenerate {
+            continue;
+        }
+        if fast.counts(&p, tol) == Ok(false)
+            && let Some(c) = fast.last_certificate()
+        {
+            out.push((p, c));
+        }
+    }
+    out
+}
+
+/// `p` with its column `j` replaced by column `i` of `donor` (plate and, in hybrid mode,
+/// wrist column).
+pub fn swap_column(p: &Problem, donor: &Problem, j: usize, i: usize) -> Problem {
+    let mut q = *p;
+    q.w_tp.set_column(j, &donor.w_tp.column(i).into_owned());
+    if let (Some(bq), Some(bd)) = (q.band.as_mut(), donor.band.as_ref()) {
+        bq.w_sw.set_column(j, &bd.w_sw.column(i).into_owned());
+    }
+    q
 }

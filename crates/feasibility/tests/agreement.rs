@@ -103,48 +103,23 @@ fn reused_certificates_never_change_an_answer() {
 #[test]
 fn split_certificates_are_sound_on_other_columns() {
     use cablespace_feasibility::SplitCert;
-    use cablespace_feasibility::testgen::{CaseKind, Generator, Rng};
+    use cablespace_feasibility::testgen::{Rng, certified_cases, swap_column};
     let tol = DEFAULT_TOL;
-    let mut generator = Generator::new(11, tol);
+    let cases = certified_cases(11, tol, 20_000);
     let mut rng = Rng::new(5);
-    let mut fast = by_name("seidel2-reuse").unwrap();
     let mut general = by_name("seidel").unwrap();
-    let mut donors = Vec::new();
-    let (mut own, mut tried, mut held) = (0u64, 0u64, 0u64);
-    for _ in 0..20_000 {
-        let case = generator.next_case();
-        let p = case.problem;
-        if case.starts_sequence {
-            fast.reset();
-        }
-        if p.n != 8 || case.kind == CaseKind::Degenerate {
-            continue;
-        }
-        donors.push(p);
-        if donors.len() > 64 {
-            donors.remove(0);
-        }
-        if fast.counts(&p, tol).unwrap() {
-            continue;
-        }
-        let Some(c) = fast.last_certificate() else {
-            continue;
-        };
-        let split = SplitCert::new(&c, &p, tol).expect("finite certificate");
+    let (mut tried, mut held) = (0u64, 0u64);
+    for (p, c) in &cases {
+        let split = SplitCert::new(c, p, tol).expect("finite certificate");
         assert!(
-            split.holds(&p),
+            split.holds(p),
             "the algorithm's certificate fails its split form"
         );
-        own += 1;
         for _ in 0..4 {
-            let mut q = p;
+            let mut q = *p;
             for _ in 0..1 + rng.below(2) {
-                let d = &donors[rng.below(donors.len())];
-                let (j, k) = (rng.below(8), rng.below(8));
-                q.w_tp.set_column(j, &d.w_tp.column(k).into_owned());
-                if let (Some(bq), Some(bd)) = (q.band.as_mut(), d.band.as_ref()) {
-                    bq.w_sw.set_column(j, &bd.w_sw.column(k).into_owned());
-                }
+                let d = &cases[rng.below(cases.len())].0;
+                q = swap_column(&q, d, rng.below(8), rng.below(8));
             }
             tried += 1;
             if split.holds(&q) {
@@ -154,6 +129,13 @@ fn split_certificates_are_sound_on_other_columns() {
             }
         }
     }
-    println!("{own} certificates, {held} of {tried} modified problems certified");
-    assert!(own > 1000 && held > 100, "{own} {held} {tried}");
+    println!(
+        "{} certificates, {held} of {tried} modified problems certified",
+        cases.len()
+    );
+    assert!(
+        cases.len() > 1000 && held > 100,
+        "{} {held} {tried}",
+        cases.len()
+    );
 }
