@@ -202,6 +202,7 @@ mod tests {
                 held += a as u64;
             }
         }
+        println!("{compared} comparisons, {held} certified");
         assert!(compared > 10_000 && held > 1_000, "{compared} {held}");
     }
 }
