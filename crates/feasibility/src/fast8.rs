@@ -248,16 +248,8 @@ pub(crate) enum Lp2 {
     Infeasible([u8; 3]),
 }
 
-/// The order in which [`seidel2_ids`] takes the rows: the box rows of the basic cables
-/// from the last to the first, then the band rows (also backwards). Any order is exact; this
-/// one decides which contradictory rows an infeasible answer names, hence the certificate,
-/// and its certificates hold for more of the other arrangements of a block (the search's
-/// pools: 5 % fewer full solves in hybrid mode, 3 % in platform mode than in the natural
-/// order; band rows first: 43 % more).
-const ROW_ORDER: [usize; 18] = [11, 10, 9, 8, 7, 6, 5, 4, 3, 2, 1, 0, 17, 16, 15, 14, 13, 12];
-
 /// Seidel's incremental 2-D LP for a feasible point of `rows` in the box `[lo, hi]²`,
-/// starting at `z0` (must be in the box). Rows in the fixed [`ROW_ORDER`]: deterministic.
+/// starting at `z0` (must be in the box). Rows in fixed order: deterministic.
 ///
 /// Exact for any start: if `z` satisfies the rows before `i` and violates row `i`, and the
 /// rows up to `i` have a common point `q`, the segment `z q` crosses the line of row `i`
@@ -268,8 +260,7 @@ pub(crate) fn seidel2_ids(rows: &Rows8, lo: f64, hi: f64, eps: f64, z0: [f64; 2]
     let mut z = z0;
     let mut moved = false;
     let m = rows.m;
-    let order = &ROW_ORDER[..m];
-    for (pos, &i) in order.iter().enumerate() {
+    for i in 0..m {
         let [a0, a1] = rows.a[i];
         let b = rows.b[i];
         if a0 * z[0] + a1 * z[1] - b <= eps {
@@ -309,7 +300,7 @@ pub(crate) fn seidel2_ids(rows: &Rows8, lo: f64, hi: f64, eps: f64, z0: [f64; 2]
         let r = bound(q, hi - c0, BOX_HI + k as u8)
             .and_then(|_| bound(-q, c0 - lo, BOX_LO + k as u8))
             .and_then(|_| {
-                for &j in &order[..pos] {
+                for j in 0..i {
                     let rj = rows.a[j];
                     bound(rj[o] + rj[k] * q, rows.b[j] - rj[k] * c0, j as u8)?;
                 }
