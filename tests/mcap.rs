@@ -1,6 +1,6 @@
 //! `--mcap`: the Foxglove scene read back and checked against the model.
 
-use crate::{cablespace, stderr};
+use crate::{SMALL, cablespace, stderr};
 use cablespace::model::Robot;
 use cablespace::output::mcap::{read_json_messages, read_summary};
 use serde_json::Value;
@@ -106,26 +106,16 @@ fn search_scenes_walk_down_the_ranking() {
     let tmp = tempfile::tempdir().unwrap();
     let path = tmp.path().join("top.mcap");
     let out = tmp.path().join("res");
-    let o = cablespace(&[
-        "search",
-        "--quiet",
-        "--top",
-        "3",
-        "--divisions",
-        "1",
-        "--mode",
-        "platform",
-        "--set",
-        "cables.single_candidates=[\"R1\",\"R6\",\"R11\"]",
-        "--set",
-        "workspace.min=[-1.0,-1.0,1.0]",
-        "--set",
-        "workspace.max=[1.0,1.0,3.0]",
+    let mut args = vec!["search", "--quiet", "--top", "3", "--divisions", "1"];
+    args.extend_from_slice(&["--mode", "platform"]);
+    args.extend_from_slice(SMALL);
+    args.extend_from_slice(&[
         "--out",
         out.to_str().unwrap(),
         "--mcap",
         path.to_str().unwrap(),
     ]);
+    let o = cablespace(&args);
     assert!(o.status.success(), "{}", stderr(&o));
     let s = read_summary(&path).unwrap();
     assert_eq!(s.channel("/scene/cables").unwrap().message_count, 3);

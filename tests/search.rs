@@ -1,23 +1,13 @@
 //! The search: reproducible for any thread count, exact top K, shards = one run, resume =
 //! uninterrupted run, and results directories that are never clobbered.
 
-use crate::{cablespace, read, stderr};
+use crate::{SMALL, cablespace, read, stderr};
 use std::path::Path;
 
-/// The paper's reduced candidates on a 2×2×2 grid around the centre (platform mode unless
-/// a test says otherwise): 120,960 arrangements × 8 points, with a spread of R_S.
-const SMALL: &[&str] = &[
-    "--set",
-    "cables.single_candidates=[\"R1\",\"R6\",\"R11\"]",
-    "--set",
-    "workspace.min=[-1.0,-1.0,1.0]",
-    "--set",
-    "workspace.max=[1.0,1.0,3.0]",
-    "--quiet",
-];
-
+/// `cablespace search --out DIR` of [`SMALL`] on a 2×2×2 grid in platform mode unless
+/// `extra` says otherwise: 120,960 arrangements × 8 points, with a spread of R_S.
 fn search(dir: &Path, extra: &[&str]) -> std::process::Output {
-    let mut args = vec!["search", "--out", dir.to_str().unwrap()];
+    let mut args = vec!["search", "--quiet", "--out", dir.to_str().unwrap()];
     args.extend_from_slice(SMALL);
     if !extra.contains(&"--mode") {
         args.extend_from_slice(&["--mode", "platform"]);
@@ -133,6 +123,7 @@ fn interrupted_search_resumes_to_the_same_files() {
     ok(search(&full, &heavy));
     let mut args: Vec<String> = vec![
         "search".into(),
+        "--quiet".into(),
         "--out".into(),
         part.to_str().unwrap().into(),
     ];

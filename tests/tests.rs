@@ -32,10 +32,13 @@ pub fn read(p: impl AsRef<Path>) -> String {
 }
 
 /// The small search used by the tests: the paper's reduced candidates (120,960
-/// arrangements) on a 2×2×2 grid.
+/// arrangements) in a 2 m box around the centre, where R_S has a spread (the tests add
+/// `--divisions`, e.g. 1 for 2×2×2 points).
 pub const SMALL: &[&str] = &[
     "--set",
     "cables.single_candidates=[\"R1\",\"R6\",\"R11\"]",
-    "--divisions",
-    "1",
+    "--set",
+    "workspace.min=[-1.0,-1.0,1.0]",
+    "--set",
+    "workspace.max=[1.0,1.0,3.0]",
 ];
