@@ -36,7 +36,7 @@ fn workload(robot: &Robot, mode: Mode) -> Vec<Vec<Problem>> {
         .map(|_| {
             let id = rng.next_u64() % total;
             let arr = robot.arrangement(id).expect("arrangement");
-            let mut p = eval.template();
+            let mut p = *eval.template();
             let mut v = Vec::with_capacity(grid.len());
             for i in 0..grid.len() {
                 if eval.fill(&mut p, &arr, i) {

@@ -103,7 +103,7 @@ fn feasibility(
     for _ in 0..n_arr {
         let id = rng.next_u64() % total;
         let arr = robot.arrangement(id).map_err(Failure::runtime)?;
-        let mut p = eval.template();
+        let mut p = *eval.template();
         let mut problems = Vec::with_capacity(grid.len());
         for i in 0..grid.len() {
             if eval.fill(&mut p, &arr, i) {

@@ -111,6 +111,21 @@ impl std::ops::AddAssign for Stats {
     }
 }
 
+/// The counts since an earlier snapshot `o` of the same counters.
+impl std::ops::Sub for Stats {
+    type Output = Stats;
+    fn sub(self, o: Stats) -> Stats {
+        Stats {
+            tests: self.tests - o.tests,
+            feasible_hits: self.feasible_hits - o.feasible_hits,
+            infeasible_hits: self.infeasible_hits - o.infeasible_hits,
+            slot_hits: self.slot_hits - o.slot_hits,
+            full_solves: self.full_solves - o.full_solves,
+            fallbacks: self.fallbacks - o.fallbacks,
+        }
+    }
+}
+
 /// A wrench-feasibility algorithm. Instances keep scratch space and reuse state, so each
 /// thread owns its own (`Send`, not `Sync`).
 pub trait Feasibility: Send {

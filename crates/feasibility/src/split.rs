@@ -99,22 +99,7 @@ impl SplitCert {
     /// `g = wᵀy + sᵀλ`.
     #[inline]
     pub fn term(&self, w: &Vector6<f64>, s: &Vector3<f64>) -> f64 {
-        self.term_with(w, self.wrist(s))
-    }
-
-    /// The wrist part of a cable's term, `(sᵀλ, |s|ᵀ|λ|)`: the same for every exit of the
-    /// cable (see [`SplitCert::term_with`]).
-    #[inline]
-    pub fn wrist(&self, s: &Vector3<f64>) -> (f64, f64) {
-        (
-            s[0] * self.l[0] + s[1] * self.l[1] + s[2] * self.l[2],
-            s[0].abs() * self.la[0] + s[1].abs() * self.la[1] + s[2].abs() * self.la[2],
-        )
-    }
-
-    /// [`SplitCert::term`] with the wrist part computed once ([`SplitCert::wrist`]).
-    #[inline]
-    pub fn term_with(&self, w: &Vector6<f64>, (gs, gsa): (f64, f64)) -> f64 {
+        let (gs, gsa) = self.wrist(s);
         let y = &self.y;
         let ya = &self.ya;
         let g = (w[0] * y[0] + w[1] * y[1])
@@ -126,6 +111,16 @@ impl SplitCert {
             + (w[4].abs() * ya[4] + w[5].abs() * ya[5])
             + gsa;
         self.finish(g, ga)
+    }
+
+    /// The wrist part of a cable's term, `(sᵀλ, |s|ᵀ|λ|)`: the same for every exit of the
+    /// cable (callers that compute many columns at once, see [`SplitCert::plate`]).
+    #[inline]
+    pub fn wrist(&self, s: &Vector3<f64>) -> (f64, f64) {
+        (
+            s[0] * self.l[0] + s[1] * self.l[1] + s[2] * self.l[2],
+            s[0].abs() * self.la[0] + s[1].abs() * self.la[1] + s[2].abs() * self.la[2],
+        )
     }
 
     /// The plate multipliers `y` and their absolute values, for callers that compute

@@ -56,6 +56,26 @@ pub struct BlockStats {
     pub pool_inserts: u64,
 }
 
+impl std::ops::AddAssign for BlockStats {
+    fn add_assign(&mut self, o: BlockStats) {
+        self.tests += o.tests;
+        self.pool_hits += o.pool_hits;
+        self.pool_inserts += o.pool_inserts;
+    }
+}
+
+/// The counts since an earlier snapshot `o` of the same counters.
+impl std::ops::Sub for BlockStats {
+    type Output = BlockStats;
+    fn sub(self, o: BlockStats) -> BlockStats {
+        BlockStats {
+            tests: self.tests - o.tests,
+            pool_hits: self.pool_hits - o.pool_hits,
+            pool_inserts: self.pool_inserts - o.pool_inserts,
+        }
+    }
+}
+
 /// Per-thread state of block evaluations: the certificate pools of every grid point (kept
 /// from block to block) and scratch space, allocated once.
 pub struct BlockScratch {
@@ -157,21 +177,11 @@ impl BlockScratch {
         }
     }
 
-    /// Drops every pooled certificate (the answers never depend on them; for benchmarks
-    /// that measure a cold start).
-    pub fn clear(&mut self) {
-        self.key.fill(0);
-        self.certs.fill(None);
-        self.stamp.fill(0);
-        self.t.fill([0.0; POOL]);
-        self.m.fill([0.0; POOL]);
-        self.l.fill([f64::NEG_INFINITY; POOL]);
-    }
-
-    /// Tabulates pool entry `k` of point `p` for `c` (or empties it), from `cols`.
+    /// Tabulates pool entry `k` of point `p` for `c` (or empties it), from the point's
+    /// columns (`cx`, `ax`).
     fn tabulate(&mut self, eval: &Evaluator, p: usize, k: usize, c: Option<&Certificate>) {
         let (nc, ne) = (self.nc, self.ne);
-        let split = c.and_then(|c| SplitCert::new(c, &eval.template(), eval.tol()));
+        let split = c.and_then(|c| SplitCert::new(c, eval.template(), eval.tol()));
         let tb = p * nc * ne;
         let mb = p * (nc + 1);
         let mut suffix = 0.0;
@@ -334,12 +344,13 @@ impl Evaluator {
         let mut used = Vec::with_capacity(nc * ne);
         let mut used_off = Vec::with_capacity(nc + 1);
         used_off.push(0);
+        let mut seen = vec![false; ne];
         for j in 0..nc {
-            let mut seen = 0u128;
+            seen.fill(false);
             for a in arrs {
-                seen |= 1u128 << a.exits[j].min(127);
+                seen[a.exits[j]] = true;
             }
-            used.extend((0..ne).filter(|&e| e >= 128 || seen & (1u128 << e) != 0));
+            used.extend((0..ne).filter(|&e| seen[e]));
             used_off.push(used.len());
         }
         if sc.generation == 0
@@ -369,18 +380,18 @@ impl Evaluator {
         sc.tested.resize(b, np as u32);
         sc.pruned.clear();
         sc.pruned.resize(b, false);
-        let mut prob = self.template();
+        let mut prob = *self.template();
         let mut alive = b;
         for p in 0..np {
             if cancel() {
                 return Ok(false);
             }
+            let ne8 = sc.ne8;
             for j in 0..nc {
                 for e in 0..ne {
                     let c = self.column(e, anchors[j], p);
                     sc.cols[j * ne + e] = c;
                     let c = c.unwrap_or_else(Vector6::zeros);
-                    let ne8 = sc.ne8;
                     for i in 0..6 {
                         let at = (j * 6 + i) * ne8 + e;
                         sc.cx[at] = c[i];

@@ -123,8 +123,8 @@ impl Evaluator {
     }
 
     /// The problem with everything but W_TP filled in.
-    pub fn template(&self) -> Problem {
-        self.template
+    pub fn template(&self) -> &Problem {
+        &self.template
     }
 
     /// Writes W_TP of arrangement `arr` at grid point `point` into `p`. Returns `false` when a

@@ -391,73 +391,66 @@ pub fn run(
                 let mut algo = by_name(&opts.algorithm).expect("checked above");
                 let mut scratch = BlockScratch::new(eval);
                 let (mut arrs, mut evs) = (Vec::new(), Vec::new());
+                let cancel =
+                    || hooks.cancel.load(Ordering::Relaxed) || stop.load(Ordering::Relaxed);
                 loop {
-                    {
-                        let (algo, scratch, arrs, evs) =
-                            (&mut algo, &mut scratch, &mut arrs, &mut evs);
-                        if stop.load(Ordering::Relaxed) || hooks.cancel.load(Ordering::Relaxed) {
+                    if cancel() {
+                        return;
+                    }
+                    let c = state.chunks[ci];
+                    let ids = chunk_ids(c, total, chunk);
+                    arrs.clear();
+                    arrs.extend(
+                        ids.clone()
+                            .map(|id| robot.arrangement(id).expect("id in range")),
+                    );
+                    let s0 = algo.stats();
+                    let b0 = scratch.stats;
+                    let th = topk.as_ref().map(|_| &threshold);
+                    match eval.evaluate_block(
+                        &arrs,
+                        algo.as_mut(),
+                        &mut scratch,
+                        th,
+                        &mut evs,
+                        &cancel,
+                    ) {
+                        Ok(true) => {}
+                        Ok(false) => return,
+                        Err(e) => {
+                            // The first failure is the one reported.
+                            failure
+                                .lock()
+                                .unwrap()
+                                .get_or_insert(SearchError::Feasibility {
+                                    id: ids.start + e.index as u64,
+                                    source: e.source,
+                                });
+                            stop.store(true, Ordering::Relaxed);
                             return;
                         }
-                        let c = state.chunks[ci];
-                        let ids = chunk_ids(c, total, chunk);
-                        arrs.clear();
-                        arrs.extend(
-                            ids.clone()
-                                .map(|id| robot.arrangement(id).expect("id in range")),
-                        );
-                        let s0 = algo.stats();
-                        let b0 = scratch.stats;
-                        let th = topk.as_ref().map(|_| &threshold);
-                        let cancel =
-                            || hooks.cancel.load(Ordering::Relaxed) || stop.load(Ordering::Relaxed);
-                        match eval.evaluate_block(arrs, algo.as_mut(), scratch, th, evs, &cancel) {
-                            Ok(true) => {}
-                            Ok(false) => return,
-                            Err(e) => {
-                                // The first failure is the one reported.
-                                failure
-                                    .lock()
-                                    .unwrap()
-                                    .get_or_insert(SearchError::Feasibility {
-                                        id: ids.start + e.index as u64,
-                                        source: e.source,
-                                    });
-                                stop.store(true, Ordering::Relaxed);
-                                return;
-                            }
-                        }
-                        let mut local_tests = 0u64;
-                        let mut local_saved = 0u64;
-                        for (j, ev) in evs.iter().enumerate() {
-                            local_tests += ev.tested as u64;
-                            local_saved += points - ev.tested as u64;
-                            let value = if ev.pruned { PRUNED } else { ev.n_feasible };
-                            counts[offsets[ci] + j].store(value, Ordering::Relaxed);
-                            if !ev.pruned
-                                && let Some(t) = &topk
-                                && let Some(th) = t.lock().unwrap().push(ev.n_feasible)
-                            {
-                                threshold.fetch_max(th, Ordering::Relaxed);
-                            }
-                        }
-                        tests.fetch_add(local_tests, Ordering::Relaxed);
-                        saved.fetch_add(local_saved, Ordering::Relaxed);
-                        done[ci].store(true, Ordering::Release);
-                        completed_run.fetch_add(evs.len() as u64, Ordering::Relaxed);
-                        let s1 = algo.stats();
-                        let b1 = scratch.stats;
-                        let mut st = stats.lock().unwrap();
-                        st.tests += s1.tests - s0.tests;
-                        st.feasible_hits += s1.feasible_hits - s0.feasible_hits;
-                        st.infeasible_hits += s1.infeasible_hits - s0.infeasible_hits;
-                        st.slot_hits += s1.slot_hits - s0.slot_hits;
-                        st.full_solves += s1.full_solves - s0.full_solves;
-                        st.fallbacks += s1.fallbacks - s0.fallbacks;
-                        let mut pl = pool_stats.lock().unwrap();
-                        pl.tests += b1.tests - b0.tests;
-                        pl.pool_hits += b1.pool_hits - b0.pool_hits;
-                        pl.pool_inserts += b1.pool_inserts - b0.pool_inserts;
                     }
+                    let mut local_tests = 0u64;
+                    let mut local_saved = 0u64;
+                    for (j, ev) in evs.iter().enumerate() {
+                        local_tests += ev.tested as u64;
+                        local_saved += points - ev.tested as u64;
+                        let value = if ev.pruned { PRUNED } else { ev.n_feasible };
+                        counts[offsets[ci] + j].store(value, Ordering::Relaxed);
+                        if !ev.pruned
+                            && let Some(t) = &topk
+                            && let Some(th) = t.lock().unwrap().push(ev.n_feasible)
+                        {
+                            threshold.fetch_max(th, Ordering::Relaxed);
+                        }
+                    }
+                    tests.fetch_add(local_tests, Ordering::Relaxed);
+                    saved.fetch_add(local_saved, Ordering::Relaxed);
+                    done[ci].store(true, Ordering::Release);
+                    completed_run.fetch_add(evs.len() as u64, Ordering::Relaxed);
+                    // Counters of completed chunks only.
+                    *stats.lock().unwrap() += algo.stats() - s0;
+                    *pool_stats.lock().unwrap() += scratch.stats - b0;
                     match take() {
                         Some(c) => ci = c,
                         None => return,

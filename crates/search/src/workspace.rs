@@ -47,7 +47,7 @@ pub fn workspace(
         feasible: Vec::with_capacity(grid.len()),
         margin: Vec::with_capacity(grid.len()),
     };
-    let mut p = eval.template();
+    let mut p = *eval.template();
     for i in 0..grid.len() {
         let x = grid.point(i);
         ws.points.push([x.x, x.y, x.z]);
