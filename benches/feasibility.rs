@@ -112,13 +112,13 @@ fn bench_feasibility(c: &mut Criterion) {
 /// Throughput per test (arrangement × grid point).
 fn bench_search_path(c: &mut Criterion) {
     use cablespace::search::BlockScratch;
-    use cablespace::search::search::chunk_len;
+    use cablespace::search::search::{chunk_ids, chunk_len};
     let robot = Robot::preset("ls2n-psw").expect("preset ls2n-psw");
-    let chunk = chunk_len(&robot);
+    let (chunk, total) = (chunk_len(&robot), robot.arrangements().count());
     // From the block of the best arrangement of the default search on.
     let blocks: Vec<Vec<_>> = (1677..1685)
         .map(|c: u64| {
-            (c * chunk..(c + 1) * chunk)
+            chunk_ids(c, total, chunk)
                 .map(|id| robot.arrangement(id).expect("arrangement"))
                 .collect()
         })

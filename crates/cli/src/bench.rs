@@ -4,6 +4,7 @@ use crate::commands::{load_robot, resolve};
 use crate::{CmdResult, ConfigArgs, EvalArgs, Failure};
 use cablespace_feasibility::testgen::Rng;
 use cablespace_feasibility::{Problem, by_name, registry};
+use cablespace_search::search::{chunk_ids, chunk_len};
 use cablespace_search::{BlockScratch, Evaluator};
 use clap::Subcommand;
 use std::time::Instant;
@@ -214,7 +215,7 @@ fn feasibility(
     // certificates carried along the grid by `counts_at`). The reference has no reuse:
     // its per-test time above is its search-path time. Median over the units; the pools
     // start empty, as in a fresh search.
-    let chunk = cablespace_search::search::chunk_len(&robot);
+    let chunk = chunk_len(&robot);
     let n_chunks = total.div_ceil(chunk);
     let units = SEARCH_UNITS.min(n_chunks as usize);
     let first = rng.next_u64() % (n_chunks - units as u64 + 1);
@@ -230,12 +231,8 @@ fn feasibility(
         let mut scratch = BlockScratch::new(&eval);
         let mut evs = Vec::new();
         let mut per_unit = Vec::with_capacity(units);
-        let b0 = scratch.stats;
-        for u in 0..units as u64 {
-            let c = first + u;
-            let ids = c * chunk..((c + 1) * chunk).min(total);
-            let arrs: Vec<_> = ids
-                .clone()
+        for c in first..first + units as u64 {
+            let arrs: Vec<_> = chunk_ids(c, total, chunk)
                 .map(|id| robot.arrangement(id).expect("in range"))
                 .collect();
             let t0 = Instant::now();
@@ -245,12 +242,13 @@ fn feasibility(
             per_unit.push(t0.elapsed().as_secs_f64() * 1e9 / tests.max(1) as f64);
         }
         let ns = median(&mut per_unit);
-        let decided = (scratch.stats.tests - b0.tests).max(1) as f64;
+        // A fresh scratch: its counters are those of these units.
+        let decided = scratch.stats.tests.max(1) as f64;
         r["ns_per_test_search_path"] = serde_json::json!(ns);
         r["speedup_search_path_vs_reference"] =
             serde_json::json!(ref_ns.map(|x| if ns > 0.0 { x / ns } else { 0.0 }));
         r["search_path_pool_hit_rate"] =
-            serde_json::json!((scratch.stats.pool_hits - b0.pool_hits) as f64 / decided);
+            serde_json::json!(scratch.stats.pool_hits as f64 / decided);
     }
     let disagreements: u64 = results
         .iter()
