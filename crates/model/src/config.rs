@@ -70,6 +70,9 @@ pub enum Mode {
     Platform,
     /// Top plate and wrist: plate equilibrium plus `|W_SW t + m_e|_k ≤ μ`.
     Hybrid,
+    /// Frictionless wrist: the loops circulate and the plate tilts until it balances; a
+    /// point is feasible when the least admissible tilt θ* is at most `tilt_max_deg`.
+    Equilibrium,
 }
 
 impl Mode {
@@ -78,6 +81,7 @@ impl Mode {
         match self {
             Mode::Platform => "platform",
             Mode::Hybrid => "hybrid",
+            Mode::Equilibrium => "equilibrium",
         }
     }
 }
@@ -88,8 +92,9 @@ impl std::str::FromStr for Mode {
         match s {
             "platform" => Ok(Mode::Platform),
             "hybrid" => Ok(Mode::Hybrid),
+            "equilibrium" => Ok(Mode::Equilibrium),
             other => Err(format!(
-                "unknown mode `{other}`: expected `platform` or `hybrid`"
+                "unknown mode `{other}`: expected `platform`, `hybrid` or `equilibrium`"
             )),
         }
     }
@@ -210,6 +215,7 @@ pub struct RawWorkspace {
     pub min: Option<[f64; 3]>,
     pub max: Option<[f64; 3]>,
     pub divisions: [u32; 3],
+    pub tilt_max_deg: Option<f64>,
 }
 
 /// The config text with its `--set` overrides applied, and its parsed form.

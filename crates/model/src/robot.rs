@@ -114,7 +114,13 @@ pub struct WorkspaceSpec {
     pub mode: Mode,
     /// The grid.
     pub grid: Grid,
+    /// θ_max (degrees): the largest tilt of the plate that equilibrium mode accepts
+    /// (`workspace.tilt_max_deg`, default [`DEFAULT_TILT_MAX_DEG`]), in (0, 90].
+    pub tilt_max_deg: f64,
 }
+
+/// Default `workspace.tilt_max_deg`: the paper measures up to 10° of parasitic inclination.
+pub const DEFAULT_TILT_MAX_DEG: f64 = 10.0;
 
 /// A validated robot config. Build with [`Robot::from_toml`] or [`Robot::preset`].
 #[derive(Debug, Clone)]
@@ -444,6 +450,13 @@ impl Robot {
             }
         }
         let grid = Grid::new(wmin, wmax, ws.divisions).map_err(|m| e("workspace.divisions", m))?;
+        let tilt_max_deg = ws.tilt_max_deg.unwrap_or(DEFAULT_TILT_MAX_DEG);
+        if !(tilt_max_deg > 0.0 && tilt_max_deg <= 90.0) {
+            return Err(e(
+                "workspace.tilt_max_deg",
+                format!("must be in (0, 90] degrees, got {tilt_max_deg}"),
+            ));
+        }
         Ok(Robot {
             name: raw.name.clone(),
             gravity,
@@ -464,6 +477,7 @@ impl Robot {
             workspace: WorkspaceSpec {
                 mode: ws.mode,
                 grid,
+                tilt_max_deg,
             },
             toml: ct.text.clone(),
         })
@@ -502,15 +516,7 @@ impl Robot {
         anchor: usize,
         p: &Vector3<f64>,
     ) -> Option<Vector6<f64>> {
-        let rb = self.rotation * self.anchors[anchor].position;
-        let l = self.exits[exit].position - p - rb;
-        let len = l.norm();
-        if len < MIN_CABLE_LENGTH || !len.is_finite() {
-            return None;
-        }
-        let u = l / len;
-        let m = rb.cross(&u);
-        Some(Vector6::new(u.x, u.y, u.z, m.x, m.y, m.z))
+        self.cable_column_rotated(exit, anchor, p, &self.rotation)
     }
 
     /// Column of W_SW for cable `cable` (F0): R (Aᵀ/r_o) W_c[:, cable] (eq. 23 corrected).
@@ -539,6 +545,27 @@ impl Robot {
     /// m_e = R m_e¹, the external moment on the sphere in F0.
     pub fn external_moment_f0(&self) -> Vector3<f64> {
         self.rotation * self.wrist.external_moment
+    }
+
+    /// Column of W_TP for a cable from exit `exit` to anchor `anchor` with the plate at `p`
+    /// and orientation `rot` (any orientation, not only the config's): `[u ; (R b) × u]`.
+    /// `None` when ℓ < [`MIN_CABLE_LENGTH`].
+    pub fn cable_column_rotated(
+        &self,
+        exit: usize,
+        anchor: usize,
+        p: &Vector3<f64>,
+        rot: &Matrix3<f64>,
+    ) -> Option<Vector6<f64>> {
+        let rb = rot * self.anchors[anchor].position;
+        let l = self.exits[exit].position - p - rb;
+        let len = l.norm();
+        if len < MIN_CABLE_LENGTH || !len.is_finite() {
+            return None;
+        }
+        let u = l / len;
+        let m = rb.cross(&u);
+        Some(Vector6::new(u.x, u.y, u.z, m.x, m.y, m.z))
     }
 
     /// Position of anchor `k` in F0 with the plate at `p`: p + R b_k.

@@ -1,0 +1,47 @@
+//! Equilibrium mode (docs/model.md §9): the plate of a robot whose wrist turns freely tilts
+//! until it balances. This crate finds, at a position p, the least tilt θ*(p) over the
+//! admissible equilibrium orientations (tensions within bounds, stable pose).
+//!
+//! Reading order:
+//! - [`setup`]: what one arrangement fixes — the strand differences d, the bounds of the
+//!   effective tensions, the force and length scales;
+//! - [`pose`]: the plate at (p, φ) — effective columns M, wrench w′, g = det[M | w′], the
+//!   effective tensions and the free motion;
+//! - [`verify`]: an equilibrium checked (residual, bounds, stability curvature);
+//! - [`screen`]: the sound linear screen that rejects positions without any admissible
+//!   orientation within θ_max;
+//! - [`scan`]: the global scan of the tilt ball along rays (the reference, and the fast
+//!   solver's fallback);
+//! - [`sqp`]: the local SQP solver;
+//! - [`solver`]: [`ReferenceSolver`] and [`FastSolver`] behind [`TiltSolver`].
+#![deny(missing_docs)]
+
+pub mod pose;
+pub mod scan;
+pub mod screen;
+pub mod setup;
+pub mod solver;
+pub mod sqp;
+pub mod verify;
+
+pub use pose::{Pose, exp_so3, log_so3};
+pub use screen::Screen;
+pub use setup::Setup;
+pub use solver::{
+    DEFAULT_SOLVER, FastSolver, ReferenceSolver, SOLVERS, SolverStats, TiltSolver, solver_by_name,
+};
+pub use verify::{Equilibrium, examine};
+
+/// An error of equilibrium mode: never a verdict.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum EquilibriumError {
+    /// The robot is outside what the mode supports.
+    #[error("{0}")]
+    Unsupported(String),
+    /// The screen's LP failed.
+    #[error("equilibrium screen: {0}")]
+    Screen(cablespace_feasibility::FeasibilityError),
+    /// No solver of that name.
+    #[error("{0}")]
+    UnknownSolver(String),
+}

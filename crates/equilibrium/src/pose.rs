@@ -1,0 +1,163 @@
+//! The plate at a position p and orientation R = exp([φ]×) R0 (docs/model.md §9): cable
+//! columns, the effective columns M, the wrench w′, the equilibrium function
+//! g(φ) = det[M | w′] and the effective tensions — in non-dimensional form.
+//!
+//! Non-dimensional form: forces in units of F ([`Setup::force`]), moments in units of F·L
+//! ([`Setup::length`]). The verdicts then do not depend on the units of the config.
+
+use crate::setup::{MAX_CABLES, Setup};
+use nalgebra::{Matrix3, Matrix6, SMatrix, Vector3, Vector5, Vector6};
+
+/// |g| / (Hadamard bound) below which the sign of g is rounding noise: the orientation is
+/// examined as a possible equilibrium instead.
+pub const G_NOISE: f64 = 1e-11;
+
+/// 6×5 effective columns (n_eff = 5).
+pub type Matrix6x5 = SMatrix<f64, 6, 5>;
+
+/// R = exp([φ]×) (Rodrigues), exact for every angle.
+pub fn exp_so3(phi: &Vector3<f64>) -> Matrix3<f64> {
+    let t2 = phi.norm_squared();
+    let k = phi.cross_matrix();
+    let (a, b) = if t2 < 1e-12 {
+        // sin θ/θ and (1 − cos θ)/θ² by their series.
+        (1.0 - t2 / 6.0, 0.5 - t2 / 24.0)
+    } else {
+        let t = t2.sqrt();
+        (t.sin() / t, (1.0 - t.cos()) / t2)
+    };
+    Matrix3::identity() + k * a + k * k * b
+}
+
+/// The rotation vector of R (|φ| ≤ π), the inverse of [`exp_so3`].
+pub fn log_so3(r: &Matrix3<f64>) -> Vector3<f64> {
+    let rot = nalgebra::Rotation3::from_matrix_unchecked(*r);
+    rot.scaled_axis()
+}
+
+/// The plate at one pose.
+#[derive(Debug, Clone, Copy)]
+pub struct Pose {
+    /// φ, the rotation vector of R R0ᵀ.
+    pub phi: Vector3<f64>,
+    /// R.
+    pub rot: Matrix3<f64>,
+    /// R b of each cable (F0).
+    pub r: [Vector3<f64>; MAX_CABLES],
+    /// u of each cable.
+    pub u: [Vector3<f64>; MAX_CABLES],
+    /// ℓ of each cable (m).
+    pub len: [f64; MAX_CABLES],
+    /// R c.
+    pub rc: Vector3<f64>,
+    /// M, scaled: rows 4–6 divided by L.
+    pub m: Matrix6x5,
+    /// w′ = w_g + Σ_i (d_i/2)(c_ia − c_ib), scaled: divided by F, rows 4–6 also by L.
+    pub w: Vector6<f64>,
+}
+
+impl Pose {
+    /// The pose of `s` at position `p` and rotation vector `phi`; `None` when a cable has
+    /// zero length there (docs/model.md §3) or the numbers are not finite.
+    pub fn new(s: &Setup, p: &Vector3<f64>, phi: &Vector3<f64>) -> Option<Pose> {
+        let rot = exp_so3(phi) * s.r0;
+        let mut pose = Pose {
+            phi: *phi,
+            rot,
+            r: [Vector3::zeros(); MAX_CABLES],
+            u: [Vector3::zeros(); MAX_CABLES],
+            len: [0.0; MAX_CABLES],
+            rc: rot * s.com,
+            m: Matrix6x5::zeros(),
+            w: Vector6::zeros(),
+        };
+        let inv_l = 1.0 / s.length;
+        let mut col = [Vector6::zeros(); MAX_CABLES];
+        for j in 0..s.n {
+            let r = rot * s.anchor[j];
+            let l = s.exit[j] - p - r;
+            let len = l.norm();
+            if !(len >= cablespace_model::robot::MIN_CABLE_LENGTH) || !len.is_finite() {
+                return None;
+            }
+            let u = l / len;
+            let mo = r.cross(&u) * inv_l;
+            pose.r[j] = r;
+            pose.u[j] = u;
+            pose.len[j] = len;
+            col[j] = Vector6::new(u.x, u.y, u.z, mo.x, mo.y, mo.z);
+        }
+        let inv_f = 1.0 / s.force;
+        let wm = pose.rc.cross(&s.weight) * inv_l;
+        let mut w = Vector6::new(s.weight.x, s.weight.y, s.weight.z, wm.x, wm.y, wm.z) * inv_f;
+        for i in 0..s.n_loops {
+            let (a, b) = (col[2 * i], col[2 * i + 1]);
+            pose.m.set_column(i, &(a + b));
+            w += (a - b) * (s.diff[i] / 2.0 * inv_f);
+        }
+        for k in s.n_loops..s.n_eff {
+            pose.m
+                .set_column(k, &col[2 * s.n_loops + (k - s.n_loops)]);
+        }
+        pose.w = w;
+        Some(pose)
+    }
+
+    /// g = det[M | w′] (scaled): zero exactly where w′ lies in the range of M (an
+    /// equilibrium orientation, when M has full rank).
+    pub fn g(&self) -> f64 {
+        let mut a = Matrix6::zeros();
+        a.fixed_view_mut::<6, 5>(0, 0).copy_from(&self.m);
+        a.set_column(5, &self.w);
+        a.determinant()
+    }
+
+    /// g divided by its Hadamard bound (the product of the column norms), in [−1, 1]:
+    /// values below [`G_NOISE`] in magnitude are rounding noise, not a sign. 0 when w′ = 0.
+    pub fn g_normalised(&self) -> f64 {
+        let mut bound = self.w.norm();
+        for k in 0..5 {
+            bound *= self.m.column(k).norm();
+        }
+        if bound > 0.0 { self.g() / bound } else { 0.0 }
+    }
+
+    /// The effective tensions (scaled by 1/F) that best balance the plate here (least
+    /// squares of M t̄ + w′ = 0) and the residual |M t̄ + w′| (scaled). `None` when M is
+    /// rank deficient.
+    pub fn tensions(&self) -> Option<(Vector5<f64>, f64)> {
+        let qr = self.m.qr();
+        let rr = qr.r();
+        let scale = (0..5).map(|k| rr[(k, k)].abs()).fold(0.0, f64::max);
+        if (0..5).any(|k| !(rr[(k, k)].abs() > 1e-12 * scale.max(1e-300))) {
+            return None;
+        }
+        let rhs = qr.q().transpose() * (-self.w);
+        let t = rr.solve_upper_triangular(&rhs)?;
+        let res = (self.m * t + self.w).norm();
+        t.iter().all(|x| x.is_finite()).then_some((t, res))
+    }
+
+    /// The unit null vector ν of Mᵀ (scaled): the free motion of the plate with the
+    /// effective lengths locked is δp = L ν[0..3], δψ = ν[3..6] (δψ in F0). `None` when M
+    /// is rank deficient.
+    pub fn free_motion(&self) -> Option<Vector6<f64>> {
+        // ν νᵀ = I − Q Qᵀ: take the column of that projector with the largest diagonal.
+        let q = self.m.qr().q();
+        let mut best = (0usize, -1.0f64);
+        for k in 0..6 {
+            let d = 1.0 - q.row(k).norm_squared();
+            if d > best.1 {
+                best = (k, d);
+            }
+        }
+        if !(best.1 > 1e-12) {
+            return None;
+        }
+        let mut e = Vector6::zeros();
+        e[best.0] = 1.0;
+        let v = e - q * (q.transpose() * e);
+        let n = v.norm();
+        (n > 0.0).then(|| v / n)
+    }
+}

@@ -1,0 +1,227 @@
+//! The global scan of the ball |φ| ≤ θ_max (docs/model.md §9): rays from φ = 0 in many
+//! directions, sign changes of g = det[M | w′] along each ray, bisection to the root, and
+//! the first admissible root of each ray. Every orientation of the surface lies on the ray
+//! of its own direction, so the least admissible root over all rays is θ*; a finite set of
+//! directions approaches it from above, and a pattern search over directions around the
+//! best rays refines it.
+
+use crate::pose::{G_NOISE, Pose};
+use crate::setup::Setup;
+use crate::verify::{Equilibrium, examine};
+use nalgebra::Vector3;
+
+/// How finely the ball is scanned.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ScanParams {
+    /// Number of ray directions (a Fibonacci sphere).
+    pub directions: usize,
+    /// Samples of g along each ray, from 0 to the radius.
+    pub steps: usize,
+    /// Rays refined by a pattern search (the best ones found).
+    pub refine: usize,
+}
+
+/// The reference scan: 1,000 directions (≈ 6.4° apart) × 40 radial samples, the best 3
+/// rays refined.
+pub const REFERENCE_SCAN: ScanParams = ScanParams {
+    directions: 1000,
+    steps: 40,
+    refine: 3,
+};
+
+/// The coarse scan of the fast solver's fallback.
+pub const COARSE_SCAN: ScanParams = ScanParams {
+    directions: 120,
+    steps: 12,
+    refine: 1,
+};
+
+/// `k` directions spread evenly on the unit sphere (Fibonacci lattice).
+pub fn fibonacci_sphere(k: usize) -> Vec<Vector3<f64>> {
+    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+    (0..k)
+        .map(|i| {
+            let z = 1.0 - 2.0 * (i as f64 + 0.5) / k as f64;
+            let r = (1.0 - z * z).max(0.0).sqrt();
+            let a = golden * i as f64;
+            Vector3::new(r * a.cos(), r * a.sin(), z)
+        })
+        .collect()
+}
+
+/// The equilibrium function along rays from one position.
+pub(crate) struct Rays<'a> {
+    pub s: &'a Setup,
+    pub p: Vector3<f64>,
+    pub tol: f64,
+    /// g at φ = 0 (NaN where a cable has zero length).
+    pub g0: f64,
+    /// Evaluations of g so far.
+    pub evals: u64,
+}
+
+impl<'a> Rays<'a> {
+    pub fn new(s: &'a Setup, p: &Vector3<f64>, tol: f64) -> Rays<'a> {
+        let g0 = Pose::new(s, p, &Vector3::zeros()).map_or(f64::NAN, |x| x.g_normalised());
+        Rays {
+            s,
+            p: *p,
+            tol,
+            g0,
+            evals: 1,
+        }
+    }
+
+    fn g(&mut self, phi: &Vector3<f64>) -> f64 {
+        self.evals += 1;
+        Pose::new(self.s, &self.p, phi).map_or(f64::NAN, |x| x.g_normalised())
+    }
+
+    /// The equilibrium at `phi` if it is one and admissible.
+    fn admissible_at(&mut self, phi: &Vector3<f64>) -> Option<Equilibrium> {
+        self.evals += 1;
+        examine(self.s, &self.p, phi).filter(|e| e.admissible(self.s, self.tol))
+    }
+
+    /// The root of g on the segment (a, b) of ray `n`, where g changes sign (g(a) = fa,
+    /// g(b) = fb): regula falsi with the Illinois modification, bisection when a step
+    /// leaves the bracket.
+    fn root(&mut self, n: &Vector3<f64>, mut a: f64, mut fa: f64, mut b: f64, mut fb: f64) -> f64 {
+        let mut side = 0i8;
+        let mut c = 0.5 * (a + b);
+        for _ in 0..100 {
+            c = (a * fb - b * fa) / (fb - fa);
+            if !(c > a && c < b) {
+                c = 0.5 * (a + b);
+            }
+            let fc = self.g(&(n * c));
+            if !fc.is_finite() || fc.abs() < 1e-3 * G_NOISE || b - a < 1e-14 {
+                return c;
+            }
+            if (fc > 0.0) == (fb > 0.0) {
+                (b, fb) = (c, fc);
+                if side == -1 {
+                    fa *= 0.5;
+                }
+                side = -1;
+            } else {
+                (a, fa) = (c, fc);
+                if side == 1 {
+                    fb *= 0.5;
+                }
+                side = 1;
+            }
+        }
+        c
+    }
+
+    /// The first admissible equilibrium on ray `n` with tilt in (0, r_max], sampling g at
+    /// `steps` equal steps: each sign change is solved for its root, and each sample where
+    /// |g| is at rounding level ([`G_NOISE`]) is examined as it is.
+    pub fn first(&mut self, n: &Vector3<f64>, r_max: f64, steps: usize) -> Option<Equilibrium> {
+        let (mut ra, mut ga) = (0.0, self.g0);
+        for i in 1..=steps {
+            let r = r_max * i as f64 / steps as f64;
+            let g = self.g(&(n * r));
+            if g.is_finite() {
+                if g.abs() < G_NOISE {
+                    if let Some(e) = self.admissible_at(&(n * r)) {
+                        return Some(e);
+                    }
+                } else if ga.is_finite() && ga.abs() >= G_NOISE && (g > 0.0) != (ga > 0.0) {
+                    let root = self.root(n, ra, ga, r, g);
+                    if let Some(e) = self.admissible_at(&(n * root)) {
+                        return Some(e);
+                    }
+                }
+            }
+            (ra, ga) = (r, g);
+        }
+        None
+    }
+
+    /// The equilibrium at φ = 0, if g vanishes there (to rounding) and it is admissible.
+    pub fn origin(&mut self) -> Option<Equilibrium> {
+        if self.g0.abs() < G_NOISE {
+            self.admissible_at(&Vector3::zeros())
+        } else {
+            None
+        }
+    }
+}
+
+/// The least admissible tilt found by scanning with `params` (over `dirs`, the
+/// [`fibonacci_sphere`] of `params.directions`) up to `r_max`, refined around the best
+/// rays. `None` when no ray meets an admissible equilibrium.
+pub(crate) fn scan(
+    rays: &mut Rays<'_>,
+    dirs: &[Vector3<f64>],
+    params: &ScanParams,
+    r_max: f64,
+) -> Option<Equilibrium> {
+    if let Some(e) = rays.origin() {
+        return Some(e);
+    }
+    // The best rays (tilt, direction), fewest first.
+    let mut best: Vec<(f64, Vector3<f64>, Equilibrium)> = Vec::new();
+    let keep = params.refine.max(1);
+    for n in dirs {
+        let limit = if best.len() == keep {
+            best[keep - 1].0
+        } else {
+            r_max
+        };
+        if let Some(e) = rays.first(n, limit, params.steps) {
+            best.push((e.tilt, *n, e));
+            best.sort_by(|a, b| a.0.total_cmp(&b.0));
+            best.truncate(keep);
+        }
+    }
+    let mut winner = best.first().map(|b| b.2)?;
+    let spacing = (4.0 * std::f64::consts::PI / params.directions as f64).sqrt();
+    for &(_, n0, e0) in best.iter().take(params.refine) {
+        let e = refine(rays, n0, e0, spacing, params.steps);
+        if e.tilt < winner.tilt {
+            winner = e;
+        }
+    }
+    Some(winner)
+}
+
+/// Pattern search over ray directions around `n0` (whose first admissible root is `e0`):
+/// moves to a neighbouring direction whose first admissible root is nearer, halving the
+/// step when none is, down to 1e-7 rad.
+fn refine(
+    rays: &mut Rays<'_>,
+    n0: Vector3<f64>,
+    e0: Equilibrium,
+    spacing: f64,
+    steps: usize,
+) -> Equilibrium {
+    let (mut n, mut e) = (n0, e0);
+    let mut step = spacing;
+    while step > 1e-7 {
+        let helper = if n.x.abs() < 0.9 {
+            Vector3::x()
+        } else {
+            Vector3::y()
+        };
+        let t1 = n.cross(&helper).normalize();
+        let t2 = n.cross(&t1);
+        let mut moved = false;
+        for d in [t1, -t1, t2, -t2] {
+            let m = (n + d * step).normalize();
+            if let Some(c) = rays.first(&m, e.tilt, steps)
+                && c.tilt < e.tilt
+            {
+                (n, e) = (m, c);
+                moved = true;
+                break;
+            }
+        }
+        if !moved {
+            step *= 0.5;
+        }
+    }
+    e
+}

@@ -1,0 +1,193 @@
+//! The sound screen (docs/model.md §9): a linear test that proves "no orientation within
+//! θ_max balances the plate with tensions within bounds" at a position, before any
+//! nonlinear solve.
+//!
+//! For every rotation R of angle θ ≤ θ_max about R0, each anchor moves by
+//! |R b − R0 b| = 2 sin(θ/2)|b| =: δ ≤ δ_max, so (for ℓ0 > δ) the cable direction moves by
+//! |Δu| ≤ 2δ/ℓ0 (|x/|x| − y/|y|| ≤ 2|x − y|/|x|) and the moment arm part by
+//! |Δ(R b × u)| ≤ δ + |b|·2δ/ℓ0; the gravity moment by 2 sin(θ/2)|c|·m|g|. So any equilibrium
+//! M(R) t̄ + w′(R) = 0 with t̄ in bounds satisfies |M(R0) t̄ + w′(R0)|_k ≤ β_k, with β_k the
+//! sum of these bounds weighted by the tensions. The screen asks whether any t̄ in
+//! the bounds (widened by the tolerance) meets that band: an LP, solved exactly by the
+//! feasibility crate's Seidel LP. Only a margin below −[`REJECT_MARGIN`] rejects.
+
+use crate::pose::Pose;
+use crate::setup::Setup;
+use cablespace_feasibility::MAX_CABLES;
+use cablespace_feasibility::seidel::{Lp, MAXD, MAXROWS, NONE};
+use nalgebra::Vector3;
+
+/// How much the screen LP is relaxed (non-dimensional: rows and bounds, in units of F): a
+/// point is rejected only when even the relaxed LP is infeasible, far beyond its rounding.
+pub const RELAX: f64 = 1e-9;
+
+/// The screen and its counters.
+pub struct Screen {
+    lp: Lp,
+    /// Points screened.
+    pub tested: u64,
+    /// Points rejected (certainly infeasible).
+    pub rejected: u64,
+    /// Of those, the points that needed the 27 cells.
+    pub cells: u64,
+}
+
+impl std::fmt::Debug for Screen {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Screen")
+            .field("tested", &self.tested)
+            .field("rejected", &self.rejected)
+            .field("cells", &self.cells)
+            .finish()
+    }
+}
+
+impl Default for Screen {
+    fn default() -> Self {
+        Screen::new()
+    }
+}
+
+impl Screen {
+    /// A fresh screen.
+    pub fn new() -> Screen {
+        Screen {
+            lp: Lp::new(),
+            tested: 0,
+            rejected: 0,
+            cells: 0,
+        }
+    }
+
+    /// Builds the screen LP at `p` into `lp` for the orientations R with
+    /// |R b − R_c b| ≤ `chord`·|b| for every b, R_c = exp([center]×) R0: variables t̄/F (box = the tension bounds widened
+    /// by `tol` and [`RELAX`]), rows ±(M0 t̄ + w0′) − E|t̄| ≤ e0 (widened by [`RELAX`]).
+    /// `false` when it cannot be built (a cable shorter than the anchor displacement, or
+    /// more than [`MAXD`] effective cables): then nothing is proved.
+    pub fn build(
+        lp: &mut Lp,
+        s: &Setup,
+        p: &Vector3<f64>,
+        tol: f64,
+        center: &Vector3<f64>,
+        chord: f64,
+    ) -> bool {
+        if s.n_eff > MAXD || 12 > MAXROWS {
+            return false;
+        }
+        let Some(pose) = Pose::new(s, p, center) else {
+            return false;
+        };
+        let (mut ef, mut em) = ([0.0; MAX_CABLES], [0.0; MAX_CABLES]);
+        for j in 0..s.n {
+            let b = s.anchor[j].norm();
+            let delta = chord * b;
+            let l0 = pose.len[j];
+            if !(delta < l0) {
+                return false;
+            }
+            let eu = 2.0 * delta / l0;
+            ef[j] = eu;
+            em[j] = delta + b * eu;
+        }
+        let inv_f = 1.0 / s.force;
+        let inv_fl = inv_f / s.length;
+        // e0: the parts of the bound that do not scale with t̄ (gravity moment, the fixed
+        // strand differences), scaled like the pose.
+        let mut e0f = 0.0;
+        let mut e0m = chord * s.com.norm() * s.weight.norm();
+        // Per effective cable: force and moment bounds of its column change.
+        let (mut kf, mut km) = ([0.0; MAXD], [0.0; MAXD]);
+        lp.d = s.n_eff;
+        lp.m = 0;
+        lp.nobj = 0;
+        for k in 0..s.n_eff {
+            let (f, m) = if k < s.n_loops {
+                let (a, b) = (2 * k, 2 * k + 1);
+                let half = s.diff[k].abs() / 2.0;
+                e0f += half * (ef[a] + ef[b]);
+                e0m += half * (em[a] + em[b]);
+                (ef[a] + ef[b], em[a] + em[b])
+            } else {
+                let j = 2 * s.n_loops + (k - s.n_loops);
+                (ef[j], em[j])
+            };
+            let lo = (s.lo[k] - tol) * inv_f - RELAX;
+            let hi = (s.hi[k] + tol) * inv_f + RELAX;
+            if !(lo <= hi) {
+                return false;
+            }
+            lp.lo[k] = lo;
+            lp.hi[k] = hi;
+            kf[k] = f;
+            km[k] = m / s.length;
+            // |t̄| ≤ t̄ + 2 max(0, −lo): a negative lower bound adds a constant.
+            let neg = 2.0 * (-lo).max(0.0);
+            e0f += f * neg * s.force;
+            e0m += m * neg * s.force;
+        }
+        let e0 = [e0f * inv_f, e0m * inv_fl];
+        let mut a = [0.0; MAXD];
+        for r in 0..6 {
+            let e = if r < 3 { &kf } else { &km };
+            let b0 = e0[r / 3] * (1.0 + 1e-9) + RELAX;
+            for sign in [1.0, -1.0] {
+                for k in 0..s.n_eff {
+                    a[k] = sign * pose.m[(r, k)] - e[k];
+                }
+                lp.push(&a, b0 - sign * pose.w[r], (2 * r) as u16 + (sign < 0.0) as u16);
+            }
+        }
+        true
+    }
+
+    /// Whether the screen proves that no orientation within θ_max balances the plate at `p`
+    /// with tensions in bounds (tolerance `tol`, N). `false` means "not proved", never
+    /// "feasible".
+    ///
+    /// First the whole ball |φ| ≤ θ_max (chord 2 sin(θ_max/2)); if that is not enough, the
+    /// ball is covered by the 27 cubes of a 3×3×3 grid over [−θ_max, θ_max]³, each screened
+    /// about its centre φ_c with chord ρ = its circumradius: for |φ − φ_c| ≤ ρ,
+    /// ‖exp([φ]×) − exp([φ_c]×)‖ ≤ |φ − φ_c| (skew generators), so every anchor moves by at
+    /// most ρ|b|. The point is rejected when every cube is.
+    pub fn rejects(&mut self, s: &Setup, p: &Vector3<f64>, tol: f64) -> bool {
+        self.tested += 1;
+        let theta = s.tilt_max * (1.0 + 1e-9);
+        let whole = 2.0 * (theta / 2.0).min(std::f64::consts::FRAC_PI_2).sin();
+        if self.rejects_cell(s, p, tol, &Vector3::zeros(), whole) {
+            self.rejected += 1;
+            return true;
+        }
+        let side = 2.0 * theta / 3.0;
+        let rho = side * 3f64.sqrt() / 2.0 * (1.0 + 1e-9);
+        // The centre cube first: the likeliest to hold an equilibrium.
+        for k in [13usize, 4, 10, 12, 14, 16, 22, 0, 1, 2, 3, 5, 6, 7, 8, 9, 11, 15, 17, 18, 19, 20, 21, 23, 24, 25, 26] {
+            let c = Vector3::new(
+                (k % 3) as f64 - 1.0,
+                ((k / 3) % 3) as f64 - 1.0,
+                (k / 9) as f64 - 1.0,
+            ) * side;
+            if !self.rejects_cell(s, p, tol, &c, rho) {
+                return false;
+            }
+        }
+        self.rejected += 1;
+        self.cells += 1;
+        true
+    }
+
+    fn rejects_cell(
+        &mut self,
+        s: &Setup,
+        p: &Vector3<f64>,
+        tol: f64,
+        center: &Vector3<f64>,
+        chord: f64,
+    ) -> bool {
+        if !Screen::build(&mut self.lp, s, p, tol, center, chord) {
+            return false;
+        }
+        let (mut x, mut basis) = ([0.0; MAXD], [NONE; MAXD]);
+        !self.lp.solve(&mut x, &mut basis)
+    }
+}

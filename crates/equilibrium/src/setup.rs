@@ -1,0 +1,140 @@
+//! What stays fixed for one arrangement (docs/model.md §9): the strand differences d, the
+//! bounds of the effective tensions, the geometry of each cable and the scales of the
+//! non-dimensional problem.
+
+use crate::EquilibriumError;
+use cablespace_model::{Arrangement, Robot};
+use nalgebra::{Matrix3, Vector3};
+
+/// Largest number of cables (the feasibility crate's limit).
+pub const MAX_CABLES: usize = cablespace_feasibility::MAX_CABLES;
+
+/// The effective cables of an arrangement: loop i pulls with t̄_i on both strands (plus the
+/// fixed differences ±d_i/2), a single cable with its own tension.
+#[derive(Debug, Clone)]
+pub struct Setup {
+    /// n_c, the number of cables (strands count one each).
+    pub n: usize,
+    /// Number of loops (3).
+    pub n_loops: usize,
+    /// n_eff = n_loops + n_SC.
+    pub n_eff: usize,
+    /// a of each cable (F0), cable order.
+    pub exit: [Vector3<f64>; MAX_CABLES],
+    /// b of each cable (F1), cable order.
+    pub anchor: [Vector3<f64>; MAX_CABLES],
+    /// d_i = t_ia − t_ib (N), fixed by the sphere's equilibrium: d = −(r_o/r_d) A⁻ᵀ m_e¹.
+    pub diff: [f64; 3],
+    /// Lower bound of each effective tension (N): t_min + |d_i|/2 for loop i, t_min for a
+    /// single.
+    pub lo: [f64; MAX_CABLES],
+    /// Upper bound of each effective tension (N): t_max − |d_i|/2, t_max.
+    pub hi: [f64; MAX_CABLES],
+    /// t_min (N).
+    pub t_min: f64,
+    /// t_max (N).
+    pub t_max: f64,
+    /// m g (N, F0).
+    pub weight: Vector3<f64>,
+    /// c, the centre of mass (F1).
+    pub com: Vector3<f64>,
+    /// R0, the config orientation of the plate.
+    pub r0: Matrix3<f64>,
+    /// F, the force scale: max(t_max, m|g|).
+    pub force: f64,
+    /// L, the length scale of moments about P: the largest |b| of the arrangement or |c|.
+    pub length: f64,
+    /// θ_max (rad).
+    pub tilt_max: f64,
+}
+
+impl Setup {
+    /// The setup of arrangement `arr` of `robot`. Equilibrium mode needs n_eff ≥ 5 (at
+    /// least two single cables with the three loops): with fewer effective cables the
+    /// plate balances only on curves or isolated orientations, which this solver does not
+    /// search.
+    pub fn new(robot: &Robot, arr: &Arrangement) -> Result<Setup, EquilibriumError> {
+        let n = robot.cable_count();
+        let n_loops = robot.loops.len();
+        let n_eff = n_loops + robot.singles;
+        if n_eff < 5 {
+            return Err(EquilibriumError::Unsupported(format!(
+                "equilibrium mode needs at least 5 effective cables (3 loops + ≥ 2 singles); \
+                 this robot has {n_eff} (`cables.singles` = {})",
+                robot.singles
+            )));
+        }
+        if n > MAX_CABLES || n_eff > 6 {
+            return Err(EquilibriumError::Unsupported(format!(
+                "equilibrium mode supports 5 or 6 effective cables (3 loops + 2 or 3 singles); \
+                 this robot has {n_eff} (`cables.singles` = {})",
+                robot.singles
+            )));
+        }
+        let w = &robot.wrist;
+        let a_t_inv = w.a().transpose().try_inverse().ok_or_else(|| {
+            EquilibriumError::Unsupported("the wrist matrix A is singular".into())
+        })?;
+        let d = -(w.omniwheel_radius / w.drum_radius) * (a_t_inv * w.external_moment);
+        let mut s = Setup {
+            n,
+            n_loops,
+            n_eff,
+            exit: [Vector3::zeros(); MAX_CABLES],
+            anchor: [Vector3::zeros(); MAX_CABLES],
+            diff: [d.x, d.y, d.z],
+            lo: [0.0; MAX_CABLES],
+            hi: [0.0; MAX_CABLES],
+            t_min: robot.tension_min,
+            t_max: robot.tension_max,
+            weight: robot.gravity * robot.mass,
+            com: robot.center_of_mass,
+            r0: robot.rotation,
+            force: 1.0,
+            length: 1.0,
+            tilt_max: robot.workspace.tilt_max_deg.to_radians(),
+        };
+        let mut length = robot.center_of_mass.norm();
+        for i in 0..n {
+            s.exit[i] = robot.exits[arr.exits[i]].position;
+            s.anchor[i] = robot.anchors[arr.anchors[i]].position;
+            length = length.max(s.anchor[i].norm());
+        }
+        for k in 0..n_eff {
+            let half = if k < n_loops { s.diff[k].abs() / 2.0 } else { 0.0 };
+            s.lo[k] = robot.tension_min + half;
+            s.hi[k] = robot.tension_max - half;
+        }
+        s.force = robot.tension_max.max(s.weight.norm());
+        // A plate with every anchor at P and the centre of mass at P has no moment arm:
+        // any positive length scale keeps the moment rows finite.
+        s.length = if length > 0.0 { length } else { 1.0 };
+        Ok(s)
+    }
+
+    /// Whether every effective tension has a non-empty range (|d_i| ≤ t_max − t_min).
+    pub fn bounds_possible(&self) -> bool {
+        (0..self.n_eff).all(|k| self.lo[k] <= self.hi[k])
+    }
+
+    /// The strand tensions (cable order, N) of effective tensions `tbar` (N).
+    pub fn strand_tensions(&self, tbar: &[f64]) -> [f64; MAX_CABLES] {
+        let mut t = [0.0; MAX_CABLES];
+        for i in 0..self.n_loops {
+            t[2 * i] = tbar[i] + self.diff[i] / 2.0;
+            t[2 * i + 1] = tbar[i] - self.diff[i] / 2.0;
+        }
+        for s in 0..self.n - 2 * self.n_loops {
+            t[2 * self.n_loops + s] = tbar[self.n_loops + s];
+        }
+        t
+    }
+
+    /// The tension margin of strand tensions `t` (N): min_j min(t_j − t_min, t_max − t_j).
+    pub fn margin(&self, t: &[f64; MAX_CABLES]) -> f64 {
+        t[..self.n]
+            .iter()
+            .map(|&x| (x - self.t_min).min(self.t_max - x))
+            .fold(f64::INFINITY, f64::min)
+    }
+}

@@ -1,0 +1,226 @@
+//! The two solvers of θ*(p) (docs/model.md §9) behind one trait, and their registry.
+
+use crate::EquilibriumError;
+use crate::scan::{COARSE_SCAN, REFERENCE_SCAN, Rays, ScanParams, fibonacci_sphere, scan};
+use crate::screen::Screen;
+use crate::setup::Setup;
+use crate::sqp::{self, Local};
+use crate::verify::Equilibrium;
+use nalgebra::Vector3;
+
+/// Counters of a solver.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct SolverStats {
+    /// Points solved.
+    pub points: u64,
+    /// Points the sound screen proved infeasible.
+    pub screened: u64,
+    /// Points the local solver (SQP from φ = 0) settled as feasible.
+    pub local: u64,
+    /// Points that needed the global scan.
+    pub scanned: u64,
+    /// Evaluations of the pose (columns, M, w′).
+    pub evals: u64,
+}
+
+impl std::ops::AddAssign for SolverStats {
+    fn add_assign(&mut self, o: SolverStats) {
+        self.points += o.points;
+        self.screened += o.screened;
+        self.local += o.local;
+        self.scanned += o.scanned;
+        self.evals += o.evals;
+    }
+}
+
+impl std::ops::Sub for SolverStats {
+    type Output = SolverStats;
+    fn sub(self, o: SolverStats) -> SolverStats {
+        SolverStats {
+            points: self.points - o.points,
+            screened: self.screened - o.screened,
+            local: self.local - o.local,
+            scanned: self.scanned - o.scanned,
+            evals: self.evals - o.evals,
+        }
+    }
+}
+
+/// A solver of the least admissible tilt. Instances keep scratch space: one per thread.
+pub trait TiltSolver: Send {
+    /// The registry name.
+    fn name(&self) -> &'static str;
+
+    /// θ*(p) and the equilibrium that attains it, when it is at most θ_max: `Some` is a
+    /// verified equilibrium (residual, bounds within `tol` newtons, stability, tilt);
+    /// `None` means no admissible orientation within θ_max.
+    fn solve(
+        &mut self,
+        s: &Setup,
+        p: &Vector3<f64>,
+        tol: f64,
+    ) -> Result<Option<Equilibrium>, EquilibriumError>;
+
+    /// The counters so far.
+    fn stats(&self) -> SolverStats;
+}
+
+/// The slow, robust reference: a dense scan of the ball ([`REFERENCE_SCAN`]), refined by a
+/// pattern search over ray directions and polished by SQP from the best ray. No screen, and
+/// no local solve from the level orientation.
+pub struct ReferenceSolver {
+    dirs: Vec<Vector3<f64>>,
+    params: ScanParams,
+    stats: SolverStats,
+}
+
+impl ReferenceSolver {
+    /// The reference with [`REFERENCE_SCAN`].
+    pub fn new() -> ReferenceSolver {
+        ReferenceSolver::with(REFERENCE_SCAN)
+    }
+
+    /// The reference with other scan parameters.
+    pub fn with(params: ScanParams) -> ReferenceSolver {
+        ReferenceSolver {
+            dirs: fibonacci_sphere(params.directions),
+            params,
+            stats: SolverStats::default(),
+        }
+    }
+}
+
+impl Default for ReferenceSolver {
+    fn default() -> Self {
+        ReferenceSolver::new()
+    }
+}
+
+impl TiltSolver for ReferenceSolver {
+    fn name(&self) -> &'static str {
+        "reference"
+    }
+
+    fn solve(
+        &mut self,
+        s: &Setup,
+        p: &Vector3<f64>,
+        tol: f64,
+    ) -> Result<Option<Equilibrium>, EquilibriumError> {
+        self.stats.points += 1;
+        self.stats.scanned += 1;
+        let mut rays = Rays::new(s, p, tol);
+        let found = scan(&mut rays, &self.dirs, &self.params, s.tilt_max);
+        let mut evals = rays.evals;
+        let answer = found.map(|e| polish(s, p, tol, e, &mut evals));
+        self.stats.evals += evals;
+        Ok(answer.filter(|e| e.counts(s, tol)))
+    }
+
+    fn stats(&self) -> SolverStats {
+        self.stats
+    }
+}
+
+/// The fast solver: the sound screen, then SQP from the level orientation, then (when the
+/// local solver does not settle the point) the coarse global scan, polished by SQP.
+pub struct FastSolver {
+    screen: Screen,
+    dirs: Vec<Vector3<f64>>,
+    stats: SolverStats,
+}
+
+impl FastSolver {
+    /// A fresh fast solver.
+    pub fn new() -> FastSolver {
+        FastSolver {
+            screen: Screen::new(),
+            dirs: fibonacci_sphere(COARSE_SCAN.directions),
+            stats: SolverStats::default(),
+        }
+    }
+}
+
+impl Default for FastSolver {
+    fn default() -> Self {
+        FastSolver::new()
+    }
+}
+
+impl TiltSolver for FastSolver {
+    fn name(&self) -> &'static str {
+        "screen-sqp"
+    }
+
+    fn solve(
+        &mut self,
+        s: &Setup,
+        p: &Vector3<f64>,
+        tol: f64,
+    ) -> Result<Option<Equilibrium>, EquilibriumError> {
+        self.stats.points += 1;
+        if !s.bounds_possible() {
+            return Ok(None);
+        }
+        if self.screen.rejects(s, p, tol) {
+            self.stats.screened += 1;
+            return Ok(None);
+        }
+        let mut evals = 0;
+        let local = sqp::solve(s, p, &Vector3::zeros(), &mut evals);
+        if let Local::Converged(e) = local
+            && e.counts(s, tol)
+        {
+            self.stats.local += 1;
+            self.stats.evals += evals;
+            return Ok(Some(e));
+        }
+        self.stats.scanned += 1;
+        let mut rays = Rays::new(s, p, tol);
+        let found = scan(&mut rays, &self.dirs, &COARSE_SCAN, s.tilt_max);
+        evals += rays.evals;
+        let answer = found.map(|e| polish(s, p, tol, e, &mut evals));
+        self.stats.evals += evals;
+        Ok(answer.filter(|e| e.counts(s, tol)))
+    }
+
+    fn stats(&self) -> SolverStats {
+        self.stats
+    }
+}
+
+/// The local refinement of a scanned equilibrium `e`: SQP from it, kept when it converges
+/// to an admissible equilibrium of smaller tilt.
+fn polish(s: &Setup, p: &Vector3<f64>, tol: f64, e: Equilibrium, evals: &mut u64) -> Equilibrium {
+    match sqp::solve(s, p, &e.phi, evals) {
+        Local::Converged(f) if f.counts(s, tol) && f.tilt <= e.tilt => f,
+        _ => e,
+    }
+}
+
+/// Name of the default (fast) solver.
+pub const DEFAULT_SOLVER: &str = "screen-sqp";
+
+/// The solvers: (name, description).
+pub const SOLVERS: &[(&str, &str)] = &[
+    (
+        "screen-sqp",
+        "sound linear screen, SQP from the level orientation, coarse global scan when it does not settle",
+    ),
+    (
+        "reference",
+        "dense global scan of the tilt ball (1,000 rays × 40 samples) refined by pattern search",
+    ),
+];
+
+/// A fresh solver called `name`.
+pub fn solver_by_name(name: &str) -> Result<Box<dyn TiltSolver>, EquilibriumError> {
+    match name {
+        "screen-sqp" => Ok(Box::new(FastSolver::new())),
+        "reference" => Ok(Box::new(ReferenceSolver::new())),
+        other => Err(EquilibriumError::UnknownSolver(format!(
+            "unknown equilibrium algorithm `{other}` (known: {})",
+            SOLVERS.iter().map(|s| s.0).collect::<Vec<_>>().join(", ")
+        ))),
+    }
+}
