@@ -87,11 +87,22 @@ pub(crate) fn resolve(robot: &Robot, e: &EvalArgs) -> Result<(Mode, Grid, String
         grid = Grid::new(grid.min, grid.max, div)
             .map_err(|m| Failure::input(format!("--divisions: {m}")))?;
     }
-    let algorithm = e
-        .algorithm
-        .clone()
-        .unwrap_or_else(|| DEFAULT_ALGORITHM.to_string());
-    by_name(&algorithm).map_err(|err| Failure::input(format!("--algorithm: {err}")))?;
+    let algorithm = if mode == Mode::Equilibrium {
+        let name = e
+            .algorithm
+            .clone()
+            .unwrap_or_else(|| cablespace_equilibrium::DEFAULT_SOLVER.to_string());
+        cablespace_equilibrium::solver_by_name(&name)
+            .map_err(|err| Failure::input(format!("--algorithm: {err}")))?;
+        name
+    } else {
+        let name = e
+            .algorithm
+            .clone()
+            .unwrap_or_else(|| DEFAULT_ALGORITHM.to_string());
+        by_name(&name).map_err(|err| Failure::input(format!("--algorithm: {err}")))?;
+        name
+    };
     if !(e.tol.is_finite() && e.tol >= 0.0) {
         return Err(Failure::input(format!(
             "--tol: must be a finite number ≥ 0, got {}",
@@ -230,6 +241,9 @@ pub fn workspace(
     let (mode, grid, algorithm, tol) = resolve(&robot, eval_args)?;
     let eval = Evaluator::new(&robot, mode, &grid, tol);
     let arr = robot.arrangement(id).map_err(Failure::input)?;
+    if mode == Mode::Equilibrium {
+        return tilt_workspace(&robot, &eval, &arr, &algorithm, format, out, mcap);
+    }
     let mut algo = by_name(&algorithm).map_err(Failure::input)?;
     let ws = cablespace_search::workspace(&eval, &arr, algo.as_mut())
         .map_err(|e| Failure::runtime(format!("arrangement {id}: {e}")))?;
@@ -290,6 +304,80 @@ pub fn workspace(
         ws.n_feasible(),
         ws.ratio(),
         ws.n_boundary(tol)
+    );
+    Ok(())
+}
+
+/// `workspace` in equilibrium mode.
+fn tilt_workspace(
+    robot: &Robot,
+    eval: &Evaluator,
+    arr: &cablespace_model::Arrangement,
+    algorithm: &str,
+    format: &str,
+    out: Option<&Path>,
+    mcap: Option<&Path>,
+) -> CmdResult {
+    let id = arr.id;
+    cablespace_equilibrium::Setup::new(robot, arr)
+        .map_err(|e| Failure::input(format!("--mode: {e}")))?;
+    let mut solver = cablespace_equilibrium::solver_by_name(algorithm).map_err(Failure::input)?;
+    let ws = cablespace_search::workspace::tilt_workspace(eval, arr, solver.as_mut())
+        .map_err(|e| Failure::runtime(format!("arrangement {id}, {e}")))?;
+    let n = robot.cable_count();
+    let text = match format {
+        "json" => {
+            let rows: Vec<_> = ws
+                .points
+                .iter()
+                .zip(&ws.equilibria)
+                .map(|(p, e)| cablespace_search::tilt::tilt_point_json(p, e.as_ref(), n))
+                .collect();
+            let v = serde_json::json!({
+                "id": id, "mode": Mode::Equilibrium, "algorithm": algorithm,
+                "boundary_tolerance": eval.tol(), "tilt_max_deg": robot.workspace.tilt_max_deg,
+                "divisions": eval.grid().divisions, "n_feasible": ws.n_feasible(), "ratio": ws.ratio(),
+                "cables": robot.cable_names(),
+                "null_means": "no admissible orientation (tensions in bounds, stable) within tilt_max_deg",
+                "points": rows,
+            });
+            serde_json::to_string_pretty(&v).expect("json") + "\n"
+        }
+        _ => cablespace_search::tilt::tilt_workspace_csv(&ws, &robot.cable_names()),
+    };
+    match out {
+        Some(path) => write_atomic(path, text.as_bytes())
+            .map_err(|e| Failure::input(format!("--out: {e}")))?,
+        None => {
+            let mut so = std::io::stdout().lock();
+            if let Err(e) = so.write_all(text.as_bytes())
+                && e.kind() != std::io::ErrorKind::BrokenPipe
+            {
+                return Err(Failure::runtime(format!("stdout: {e}")));
+            }
+        }
+    }
+    if let Some(path) = mcap {
+        crate::mcap_out::write_workspace_scene(path, robot, arr, &ws, 1, id)?;
+    }
+    let tilts: Vec<f64> = ws
+        .equilibria
+        .iter()
+        .flatten()
+        .map(|e| e.tilt.to_degrees())
+        .collect();
+    let mean = if tilts.is_empty() {
+        0.0
+    } else {
+        tilts.iter().sum::<f64>() / tilts.len() as f64
+    };
+    let max = tilts.iter().copied().fold(0.0, f64::max);
+    eprintln!(
+        "arrangement {id}, mode equilibrium (θ_max = {}°), {} points: N_S = {}, R_S = {:.4}; tilt θ* mean {mean:.2}°, max {max:.2}°",
+        robot.workspace.tilt_max_deg,
+        ws.points.len(),
+        ws.n_feasible(),
+        ws.ratio(),
     );
     Ok(())
 }

@@ -58,7 +58,10 @@ const AFTER: &str = "Physics knobs (config keys, change them with --set KEY=VALU
   wrist.external_moment                     m_e, the moment applied to the sphere (F1, N m)
   platform.mass, platform.center_of_mass    the gravity wrench w_g
   platform.orientation_zyx_deg              the fixed plate orientation of the workspace
-  workspace.mode                            platform (6 plate equations) or hybrid (plate + wrist band)
+  workspace.mode                            platform (6 plate equations), hybrid (plate + wrist band) or
+                                            equilibrium (frictionless wrist: the plate tilts to balance)
+  workspace.tilt_max_deg                    θ_max (degrees, default 10): equilibrium mode counts a point
+                                            when its least admissible tilt θ* is at most θ_max
   workspace.min, .max, .divisions           the grid: (n_x+1)(n_y+1)(n_z+1) points, ends included
 
 Exit codes: 0 ok, 1 engine/I-O failure, 2 bad input, 130 interrupted.";
@@ -88,8 +91,11 @@ pub struct ConfigArgs {
 #[derive(Debug, Args, Clone)]
 pub struct EvalArgs {
     /// Statics to satisfy: `platform` (W_TP t + w_g = 0, the loops' strands act as plain
-    /// cables) or `hybrid` (plate equilibrium and |W_SW t + m_e|_k ≤ μ: the wrist holds at
-    /// most μ by friction). Default: the config's workspace.mode.
+    /// cables), `hybrid` (plate equilibrium and |W_SW t + m_e|_k ≤ μ: the wrist holds at
+    /// most μ by friction) or `equilibrium` (frictionless wrist: each loop circulates, the
+    /// plate hangs on 5 effective cables and tilts until it balances; a point counts when
+    /// some stable equilibrium with tensions in bounds has a tilt ≤ workspace.tilt_max_deg).
+    /// Default: the config's workspace.mode.
     #[arg(long, value_name = "MODE")]
     pub mode: Option<String>,
     /// Grid divisions: N (all axes) or NX,NY,NZ; (n_x+1)(n_y+1)(n_z+1) points, ends
@@ -97,7 +103,8 @@ pub struct EvalArgs {
     #[arg(long, value_name = "N|NX,NY,NZ", allow_hyphen_values = true)]
     pub divisions: Option<String>,
     /// Feasibility algorithm (see `cablespace bench feasibility`); `reference` is the clarabel
-    /// LP. Default: the fastest exact one.
+    /// LP. Default: the fastest exact one. In equilibrium mode: `screen-sqp` (default: sound
+    /// screen, SQP, coarse global scan) or `reference` (dense global scan of the tilt ball).
     #[arg(long, value_name = "NAME")]
     pub algorithm: Option<String>,
     /// Boundary tolerance on the margin s* (N): points with |s*| below it are boundary

@@ -1,6 +1,6 @@
 //! Diagnostics: where equilibria lie and what they look like.
-use cablespace_equilibrium::*;
 use cablespace_equilibrium::scan::fibonacci_sphere;
+use cablespace_equilibrium::*;
 use cablespace_model::Robot;
 
 fn main() {
@@ -25,22 +25,50 @@ fn main() {
                 let g = Pose::new(&s, &p, &phi).map_or(f64::NAN, |x| x.g_normalised());
                 if prev.is_finite() && g.is_finite() && (g > 0.0) != (prev > 0.0) {
                     // crude: examine at the sample (not the root) with a looser residual not available; use bisection-free midpoint
-                    let mut a = s.tilt_max * (k - 1) as f64 / 30.0; let mut b = s.tilt_max * k as f64 / 30.0;
+                    let mut a = s.tilt_max * (k - 1) as f64 / 30.0;
+                    let mut b = s.tilt_max * k as f64 / 30.0;
                     let mut ga = prev;
-                    for _ in 0..50 { let m = 0.5*(a+b); let gm = Pose::new(&s,&p,&(n*m)).unwrap().g_normalised(); if (gm>0.0)==(ga>0.0) {a=m; ga=gm} else {b=m} }
-                    if let Some(e) = examine(&s, &p, &(n * (0.5*(a+b)))) {
+                    for _ in 0..50 {
+                        let m = 0.5 * (a + b);
+                        let gm = Pose::new(&s, &p, &(n * m)).unwrap().g_normalised();
+                        if (gm > 0.0) == (ga > 0.0) {
+                            a = m;
+                            ga = gm
+                        } else {
+                            b = m
+                        }
+                    }
+                    if let Some(e) = examine(&s, &p, &(n * (0.5 * (a + b)))) {
                         any = true;
-                        if e.margin >= -1e-5 { inb = true; curvs.push(e.curvature); if e.curvature > 0.0 { stab = true; } }
+                        if e.margin >= -1e-5 {
+                            inb = true;
+                            curvs.push(e.curvature);
+                            if e.curvature > 0.0 {
+                                stab = true;
+                            }
+                        }
                     }
                 }
                 prev = g;
             }
         }
-        match (any, inb, stab) { (false,_,_) => none += 1, (true,false,_) => slack += 1, (true,true,false) => unstable += 1, _ => ok += 1 }
-        if i % (step*20) == 0 && !curvs.is_empty() {
-            curvs.sort_by(|a,b| a.total_cmp(b));
-            println!("point {i}: curvatures min {:.3e} med {:.3e} max {:.3e}", curvs[0], curvs[curvs.len()/2], curvs[curvs.len()-1]);
+        match (any, inb, stab) {
+            (false, _, _) => none += 1,
+            (true, false, _) => slack += 1,
+            (true, true, false) => unstable += 1,
+            _ => ok += 1,
+        }
+        if i % (step * 20) == 0 && !curvs.is_empty() {
+            curvs.sort_by(|a, b| a.total_cmp(b));
+            println!(
+                "point {i}: curvatures min {:.3e} med {:.3e} max {:.3e}",
+                curvs[0],
+                curvs[curvs.len() / 2],
+                curvs[curvs.len() - 1]
+            );
         }
     }
-    println!("no equilibrium in ball {none}, only slack/over {slack}, in bounds but unstable {unstable}, admissible {ok}");
+    println!(
+        "no equilibrium in ball {none}, only slack/over {slack}, in bounds but unstable {unstable}, admissible {ok}"
+    );
 }

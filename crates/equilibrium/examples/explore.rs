@@ -35,10 +35,20 @@ fn main() {
         };
         if bad {
             dis += 1;
-            println!("point {i} {:?}: fast {:?} ref {:?} | fast eq {:?}", p.as_slice(), ta, tb, a.map(|e| (e.margin, e.curvature)));
+            println!(
+                "point {i} {:?}: fast {:?} ref {:?} | fast eq {:?}",
+                p.as_slice(),
+                ta,
+                tb,
+                a.map(|e| (e.margin, e.curvature))
+            );
         }
     }
-    println!("fast N_S {nf}, ref N_S {nr}, disagreements {dis}; time fast {:.1} us/pt, ref {:.1} ms/pt", tf * 1e6 / (grid.len() / step) as f64, tr * 1e3 / (grid.len() / step) as f64);
+    println!(
+        "fast N_S {nf}, ref N_S {nr}, disagreements {dis}; time fast {:.1} us/pt, ref {:.1} ms/pt",
+        tf * 1e6 / (grid.len() / step) as f64,
+        tr * 1e3 / (grid.len() / step) as f64
+    );
     println!("fast stats {:?}", fast.stats());
     println!("ref stats {:?}", reference.stats());
 }

@@ -1,6 +1,6 @@
 //! One point in detail.
-use cablespace_equilibrium::*;
 use cablespace_equilibrium::scan::ScanParams;
+use cablespace_equilibrium::*;
 use cablespace_model::Robot;
 
 fn main() {
@@ -14,19 +14,41 @@ fn main() {
     let mut screen = Screen::new();
     println!("screen rejects: {}", screen.rejects(&s, &p, 1e-5));
     let o = examine(&s, &p, &nalgebra::Vector3::zeros());
-    println!("origin: {:?}", o.map(|e| (e.residual, e.margin, e.curvature)));
+    println!(
+        "origin: {:?}",
+        o.map(|e| (e.residual, e.margin, e.curvature))
+    );
     let mut r = ReferenceSolver::new();
     let e = r.solve(&s, &p, 1e-5).unwrap();
-    println!("ref: {:?}", e.map(|e| (e.phi.as_slice().to_vec(), e.tilt.to_degrees(), e.margin, e.curvature, e.tensions[..8].to_vec())));
+    println!(
+        "ref: {:?}",
+        e.map(|e| (
+            e.phi.as_slice().to_vec(),
+            e.tilt.to_degrees(),
+            e.margin,
+            e.curvature,
+            e.tensions[..8].to_vec()
+        ))
+    );
     for (d, st) in [(120, 12), (300, 12), (120, 40), (1000, 12)] {
-        let mut r = ReferenceSolver::with(ScanParams { directions: d, steps: st, refine: 1 });
+        let mut r = ReferenceSolver::with(ScanParams {
+            directions: d,
+            steps: st,
+            refine: 1,
+        });
         let e = r.solve(&s, &p, 1e-5).unwrap();
         println!("scan {d}x{st}: {:?}", e.map(|e| e.tilt.to_degrees()));
     }
-    let mut ev = 0; let l = cablespace_equilibrium::sqp::solve(&s, &p, &nalgebra::Vector3::zeros(), &mut ev); println!("sqp: {l:?}");
+    let mut ev = 0;
+    let l = cablespace_equilibrium::sqp::solve(&s, &p, &nalgebra::Vector3::zeros(), &mut ev);
+    println!("sqp: {l:?}");
     let mut f = FastSolver::new();
     let e = f.solve(&s, &p, 1e-5).unwrap();
-    println!("fast: {:?} {:?}", e.map(|e| (e.tilt.to_degrees(), e.margin, e.curvature)), f.stats());
+    println!(
+        "fast: {:?} {:?}",
+        e.map(|e| (e.tilt.to_degrees(), e.margin, e.curvature)),
+        f.stats()
+    );
 }
 #[allow(dead_code)]
 fn unused() {}

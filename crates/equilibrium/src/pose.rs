@@ -96,8 +96,7 @@ impl Pose {
             w += (a - b) * (s.diff[i] / 2.0 * inv_f);
         }
         for k in s.n_loops..s.n_eff {
-            pose.m
-                .set_column(k, &col[2 * s.n_loops + (k - s.n_loops)]);
+            pose.m.set_column(k, &col[2 * s.n_loops + (k - s.n_loops)]);
         }
         pose.w = w;
         Some(pose)

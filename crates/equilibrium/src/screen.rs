@@ -135,7 +135,11 @@ impl Screen {
                 for k in 0..s.n_eff {
                     a[k] = sign * pose.m[(r, k)] - e[k];
                 }
-                lp.push(&a, b0 - sign * pose.w[r], (2 * r) as u16 + (sign < 0.0) as u16);
+                lp.push(
+                    &a,
+                    b0 - sign * pose.w[r],
+                    (2 * r) as u16 + (sign < 0.0) as u16,
+                );
             }
         }
         true
@@ -161,7 +165,10 @@ impl Screen {
         let side = 2.0 * theta / 3.0;
         let rho = side * 3f64.sqrt() / 2.0 * (1.0 + 1e-9);
         // The centre cube first: the likeliest to hold an equilibrium.
-        for k in [13usize, 4, 10, 12, 14, 16, 22, 0, 1, 2, 3, 5, 6, 7, 8, 9, 11, 15, 17, 18, 19, 20, 21, 23, 24, 25, 26] {
+        for k in [
+            13usize, 4, 10, 12, 14, 16, 22, 0, 1, 2, 3, 5, 6, 7, 8, 9, 11, 15, 17, 18, 19, 20, 21,
+            23, 24, 25, 26,
+        ] {
             let c = Vector3::new(
                 (k % 3) as f64 - 1.0,
                 ((k / 3) % 3) as f64 - 1.0,

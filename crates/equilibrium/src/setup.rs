@@ -101,7 +101,11 @@ impl Setup {
             length = length.max(s.anchor[i].norm());
         }
         for k in 0..n_eff {
-            let half = if k < n_loops { s.diff[k].abs() / 2.0 } else { 0.0 };
+            let half = if k < n_loops {
+                s.diff[k].abs() / 2.0
+            } else {
+                0.0
+            };
             s.lo[k] = robot.tension_min + half;
             s.hi[k] = robot.tension_max - half;
         }

@@ -10,8 +10,8 @@
 //! [`crate::verify::examine`] before anything is reported.
 
 use crate::pose::Pose;
-use crate::setup::Setup;
 use crate::setup::MAX_CABLES;
+use crate::setup::Setup;
 use crate::verify::{Equilibrium, STABLE_MIN, curvature, examine};
 use nalgebra::{Vector2, Vector3, Vector5};
 
@@ -187,7 +187,10 @@ mod tests {
         assert!((z - Vector2::new(1.0, -1.0)).norm() < 1e-12);
         let z = project(&Vector2::new(0.2, 0.3), &rows).unwrap();
         assert_eq!(z, Vector2::new(0.2, 0.3));
-        let empty = [(Vector2::new(1.0, 0.0), -1.0), (Vector2::new(-1.0, 0.0), -1.0)];
+        let empty = [
+            (Vector2::new(1.0, 0.0), -1.0),
+            (Vector2::new(-1.0, 0.0), -1.0),
+        ];
         assert!(project(&Vector2::new(0.0, 0.0), &empty).is_none());
     }
 }

@@ -12,5 +12,6 @@ pub use arrangement::{Arrangement, Arrangements};
 pub use config::{ConfigError, Mode, Override, Role};
 pub use grid::{Grid, parse_divisions};
 pub use robot::{
-    Anchor, DEFAULT_PRESET, DEFAULT_TILT_MAX_DEG, Exit, PRESETS, Robot, Wrist, preset_text, rotation_zyx_deg,
+    Anchor, DEFAULT_PRESET, DEFAULT_TILT_MAX_DEG, Exit, PRESETS, Robot, Wrist, preset_text,
+    rotation_zyx_deg,
 };

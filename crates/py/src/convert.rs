@@ -70,6 +70,18 @@ pub fn algorithm(name: Option<&str>) -> Result<String> {
     Ok(name.to_string())
 }
 
+/// The algorithm name for `mode`: in equilibrium mode a tilt solver (default
+/// `cablespace_equilibrium::DEFAULT_SOLVER`), else a feasibility algorithm ([`algorithm`]).
+pub fn algorithm_for(mode: Mode, name: Option<&str>) -> Result<String> {
+    if mode != Mode::Equilibrium {
+        return algorithm(name);
+    }
+    let name = name.unwrap_or(cablespace_equilibrium::DEFAULT_SOLVER);
+    cablespace_equilibrium::solver_by_name(name)
+        .map_err(|e| Error::value(format!("algorithm: {e}")))?;
+    Ok(name.to_string())
+}
+
 /// A tolerance: finite and ≥ 0.
 pub fn tol(tol: f64) -> Result<f64> {
     if tol.is_finite() && tol >= 0.0 {

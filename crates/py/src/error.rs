@@ -76,6 +76,7 @@ impl From<SearchError> for Error {
         match e {
             SearchError::Options(m) => Error::Value(m),
             e @ SearchError::Internal(_) => Error::Runtime(e.to_string()),
+            e @ SearchError::Tilt { .. } => Error::Runtime(e.to_string()),
             SearchError::Feasibility { id, source } => match Error::from(source) {
                 Error::Value(m) => Error::Value(format!("arrangement {id}: {m}")),
                 Error::Runtime(m) => Error::Runtime(format!("arrangement {id}: {m}")),

@@ -254,7 +254,7 @@ impl PyRobot {
     }
 
     /// The static workspace of arrangement ``id`` on the grid (MODEL.md §7): verdict and
-    /// margin s* at every point. ``mode`` (``"hybrid"``/``"platform"``), ``divisions`` (N,
+    /// margin s* at every point. ``mode`` (``"hybrid"``/``"platform"``/``"equilibrium"``), ``divisions`` (N,
     /// (NX, NY, NZ) or ``"NX,NY,NZ"``) and ``algorithm`` default to the config's / the
     /// default algorithm. Runs with the GIL released.
     #[pyo3(signature = (id, mode = None, divisions = None, algorithm = None, *, tol = DEFAULT_TOL))]
@@ -270,19 +270,49 @@ impl PyRobot {
         let arr = self.decode(id)?;
         let mode = convert::mode(&self.robot, mode)?;
         let grid = convert::grid(&self.robot, convert::divisions(divisions)?)?;
-        let algorithm = convert::algorithm(algorithm)?;
+        let algorithm = convert::algorithm_for(mode, algorithm)?;
         let tol = convert::tol(tol)?;
+        if mode == Mode::Equilibrium {
+            cablespace_equilibrium::Setup::new(&self.robot, &arr)
+                .map_err(|e| Error::value(format!("mode: {e}")))?;
+        }
         let robot = Arc::clone(&self.robot);
         let algo_name = algorithm.clone();
         let g = grid.clone();
         let ws = py.detach(move || -> Result<cablespace_search::Workspace> {
             let eval = Evaluator::new(&robot, mode, &g, tol);
+            if mode == Mode::Equilibrium {
+                let mut solver = cablespace_equilibrium::solver_by_name(&algo_name)
+                    .map_err(|e| Error::value(e.to_string()))?;
+                return cablespace_search::workspace::tilt_workspace(&eval, &arr, solver.as_mut())
+                    .map_err(|e| Error::Runtime(format!("arrangement {}, {e}", arr.id)));
+            }
             let mut algo = by_name(&algo_name)?;
             Ok(cablespace_search::workspace(&eval, &arr, algo.as_mut())?)
         })?;
         let n_feasible = ws.n_feasible();
         let ratio = ws.ratio();
+        let n_points = ws.points.len();
+        // Equilibrium mode: θ* (degrees) and φ per point, NaN where no admissible
+        // orientation exists (numpy's convention; files never hold NaN).
+        let (tilt, rotation) = if ws.equilibria.is_empty() {
+            (vec![f64::NAN; n_points], vec![f64::NAN; 3 * n_points])
+        } else {
+            let tilt = ws
+                .equilibria
+                .iter()
+                .map(|e| e.map_or(f64::NAN, |e| e.tilt.to_degrees()))
+                .collect();
+            let rot = ws
+                .equilibria
+                .iter()
+                .flat_map(|e| e.map_or([f64::NAN; 3], |e| [e.phi.x, e.phi.y, e.phi.z]))
+                .collect();
+            (tilt, rot)
+        };
         Ok(PyWorkspace {
+            tilt: arrays::vec1(py, tilt)?.unbind(),
+            rotation: arrays::mat(py, n_points, 3, rotation)?.unbind(),
             points: arrays::points(py, ws.points)?.unbind(),
             feasible: arrays::vec1(py, ws.feasible)?.unbind(),
             margin: arrays::vec1(py, ws.margin)?.unbind(),
@@ -352,7 +382,7 @@ impl PyRobot {
         d.set_item("t_min", r.tension_min)?;
         d.set_item("t_max", r.tension_max)?;
         match mode {
-            Mode::Platform => d.set_item("band", py.None())?,
+            Mode::Platform | Mode::Equilibrium => d.set_item("band", py.None())?,
             Mode::Hybrid => {
                 let band = PyTuple::new(
                     py,
@@ -420,10 +450,11 @@ impl PyRobot {
                 "progress: expected a callable(done, total)",
             )));
         }
+        let mode = convert::mode(&robot, mode)?;
         let args = SearchArgs {
-            mode: convert::mode(&robot, mode)?,
+            mode,
             grid: convert::grid(&robot, convert::divisions(divisions)?)?,
-            algorithm: convert::algorithm(algorithm)?,
+            algorithm: convert::algorithm_for(mode, algorithm)?,
             tol: convert::tol(tol)?,
             top: convert::positive("top", top)?,
             threads: convert::positive("threads", threads)?,
@@ -569,9 +600,18 @@ pub struct PyWorkspace {
     /// Whether each point counts (s* > −tol), shape (N,).
     #[pyo3(get)]
     feasible: Py<PyArray1<bool>>,
-    /// The margin s* (N) at each point, −inf where the equalities have no solution.
+    /// The margin s* (N) at each point, −inf where the equalities have no solution. In
+    /// equilibrium mode the tension margin at the least-tilt equilibrium (−inf where none).
     #[pyo3(get)]
     margin: Py<PyArray1<f64>>,
+    /// Equilibrium mode: θ* (degrees) at each point, NaN where no admissible orientation
+    /// exists within θ_max (all NaN in the other modes), shape (N,).
+    #[pyo3(get)]
+    tilt: Py<PyArray1<f64>>,
+    /// Equilibrium mode: the rotation vector φ (rad) of R R0ᵀ at each point's least-tilt
+    /// equilibrium, NaN rows where none, shape (N, 3).
+    #[pyo3(get)]
+    rotation: Py<PyArray2<f64>>,
     /// R_S = N_S / N.
     #[pyo3(get)]
     ratio: f64,
@@ -581,7 +621,7 @@ pub struct PyWorkspace {
     /// The arrangement id.
     #[pyo3(get)]
     id: u64,
-    /// ``"hybrid"`` or ``"platform"``.
+    /// ``"hybrid"``, ``"platform"`` or ``"equilibrium"``.
     #[pyo3(get)]
     mode: &'static str,
     /// Grid divisions (n_x, n_y, n_z).

@@ -63,7 +63,9 @@ impl Evaluator {
         });
         let n = robot.cable_count();
         let band = match mode {
-            Mode::Platform => None,
+            // Equilibrium mode solves its own problem (cablespace-equilibrium); the template
+            // is the platform one.
+            Mode::Platform | Mode::Equilibrium => None,
             Mode::Hybrid => {
                 let mut w_sw = SMatrix::<f64, 3, MAX_CABLES>::zeros();
                 for i in 0..n {

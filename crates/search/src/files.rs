@@ -197,6 +197,12 @@ pub fn write_checkpoint(path: &Path, hash: &str, state: &SearchState) -> Result<
     for c in &state.counts {
         b.extend_from_slice(&c.to_le_bytes());
     }
+    // Equilibrium mode: the tilt sums follow (absent in the other modes).
+    if !state.tilt_sums.is_empty() {
+        for t in &state.tilt_sums {
+            b.extend_from_slice(&t.to_le_bytes());
+        }
+    }
     write_atomic(path, &b)?;
     Ok(())
 }
@@ -259,7 +265,8 @@ pub fn read_checkpoint(
     let mut state = SearchState::new(total, chunk, shard);
     let expected_len =
         8 + 64 + 8 + 4 + 4 + 8 + 8 + 8 + 8 + state.done.len() + 8 + 4 * state.counts.len();
-    if b.len() != expected_len {
+    let with_tilts = expected_len + 8 * state.counts.len();
+    if b.len() != expected_len && b.len() != with_tilts {
         return Err(corrupt("wrong length"));
     }
     let nd = u64_of(take(8)?) as usize;
@@ -280,6 +287,16 @@ pub fn read_checkpoint(
     }
     for (i, c) in raw.chunks_exact(4).enumerate() {
         state.counts[i] = u32_of(c);
+    }
+    if b.len() == with_tilts {
+        let raw = take(8 * nc)?;
+        state.tilt_sums = raw
+            .chunks_exact(8)
+            .map(|c| f64::from_le_bytes(c.try_into().expect("8 bytes")))
+            .collect();
+        if state.tilt_sums.iter().any(|t| !t.is_finite()) {
+            return Err(corrupt("a tilt sum is not finite"));
+        }
     }
     // A complete chunk has a result for every arrangement.
     let offsets = state.offsets();
@@ -342,13 +359,18 @@ pub fn write_ranking(
     robot: &Robot,
     ranked: &[(u64, u32)],
     points: usize,
+    mean_tilt: Option<&dyn Fn(u64) -> Option<f64>>,
 ) -> Result<(), FilesError> {
     use std::io::Write;
     let mut f = cablespace_output::atomic::AtomicFile::create(path)?;
     let io = |f: &cablespace_output::atomic::AtomicFile, e| FilesError::Output(f.error(e));
     let mut line = String::with_capacity(128);
     let n_loop_cables = 2 * robot.loops.len();
-    writeln!(f, "{RANKING_HEADER}").map_err(|e| io(&f, e))?;
+    match mean_tilt {
+        Some(_) => writeln!(f, "{RANKING_HEADER},mean_tilt_deg"),
+        None => writeln!(f, "{RANKING_HEADER}"),
+    }
+    .map_err(|e| io(&f, e))?;
     for (r, &(id, n)) in ranked.iter().enumerate() {
         let arr = robot.arrangement(id).expect("id in range");
         line.clear();
@@ -363,6 +385,15 @@ pub fn write_ranking(
             n,
             n as f64 / points as f64,
         );
+        if let Some(tilt) = mean_tilt {
+            // The line ends with its line break: put the column before it.
+            line.pop();
+            line.push(',');
+            if let Some(t) = tilt(id) {
+                line.push_str(&fmt_f64(t).expect("mean tilt is finite"));
+            }
+            line.push('\n');
+        }
         f.write_all(line.as_bytes()).map_err(|e| io(&f, e))?;
     }
     f.commit()?;
@@ -443,8 +474,14 @@ pub struct ResultsContext<'a> {
 
 /// Computes the best arrangement's workspace with the run's algorithm.
 pub fn best_workspace(eval: &Evaluator, algorithm: &str, id: u64) -> Result<Workspace, FilesError> {
-    let mut algo = by_name(algorithm).map_err(|e| FilesError::Engine(e.to_string()))?;
     let arr = eval.robot().arrangement(id).expect("id in range");
+    if eval.mode() == Mode::Equilibrium {
+        let mut solver = cablespace_equilibrium::solver_by_name(algorithm)
+            .map_err(|e| FilesError::Engine(e.to_string()))?;
+        return crate::workspace::tilt_workspace(eval, &arr, solver.as_mut())
+            .map_err(|e| FilesError::Engine(format!("best arrangement {id}: {e}")));
+    }
+    let mut algo = by_name(algorithm).map_err(|e| FilesError::Engine(e.to_string()))?;
     workspace(eval, &arr, algo.as_mut())
         .map_err(|e| FilesError::Engine(format!("best arrangement {id}: {e}")))
 }
@@ -460,20 +497,30 @@ pub fn write_results(
     let state = &ctx.run.state;
     let points = eval.grid().len();
     let ranked = ranking(state, ctx.key.top);
-    write_ranking(&dir.join(RANKING), robot, &ranked, points)?;
+    let tilt = |id: u64| state.mean_tilt_deg(id);
+    let tilt_column: Option<&dyn Fn(u64) -> Option<f64>> =
+        (eval.mode() == Mode::Equilibrium).then_some(&tilt);
+    write_ranking(&dir.join(RANKING), robot, &ranked, points, tilt_column)?;
     // Only the best row is needed as a struct (summary, best workspace).
     let rows = ranking_rows(robot, &ranked[..ranked.len().min(1)], points);
     let best_ws = match rows.first() {
         Some(best) => {
             let ws = best_workspace(eval, &ctx.key.algorithm, best.id)?;
-            save_workspace_csv(
-                dir.join(BEST_WORKSPACE),
-                ws.points
-                    .iter()
-                    .zip(&ws.feasible)
-                    .zip(&ws.margin)
-                    .map(|((p, f), m)| (*p, *f, *m)),
-            )?;
+            if eval.mode() == Mode::Equilibrium {
+                write_atomic(
+                    dir.join(BEST_WORKSPACE),
+                    crate::tilt::tilt_workspace_csv(&ws, &eval.robot().cable_names()).as_bytes(),
+                )?;
+            } else {
+                save_workspace_csv(
+                    dir.join(BEST_WORKSPACE),
+                    ws.points
+                        .iter()
+                        .zip(&ws.feasible)
+                        .zip(&ws.margin)
+                        .map(|((p, f), m)| (*p, *f, *m)),
+                )?;
+            }
             Some(ws)
         }
         None => None,
@@ -560,6 +607,14 @@ fn summary_json(
             "pool_hits": run.pool.pool_hits,
             "pool_inserts": run.pool.pool_inserts,
         },
+        "equilibrium_this_run": (eval.mode() == Mode::Equilibrium).then(|| json!({
+            "tilt_max_deg": eval.robot().workspace.tilt_max_deg,
+            "points": run.tilt.points,
+            "screened": run.tilt.screened,
+            "settled_by_local_solver": run.tilt.local,
+            "global_scans": run.tilt.scanned,
+            "pose_evaluations": run.tilt.evals,
+        })),
         "histogram": {
             "bin_width": 0.05,
             "bins": (0..20).map(|i| [i as f64 * 0.05, (i + 1) as f64 * 0.05]).collect::<Vec<_>>(),
@@ -573,6 +628,8 @@ fn summary_json(
             "n_feasible": b.n_feasible,
             "ratio": b.ratio,
             "boundary_points": best_ws.map(|w| w.n_boundary(eval.tol())),
+            "mean_tilt_deg": state.mean_tilt_deg(b.id),
+            "max_tilt_deg": best_ws.and_then(|w| w.equilibria.iter().flatten().map(|e| e.tilt.to_degrees()).reduce(f64::max)),
         })),
     })
 }

@@ -7,6 +7,7 @@ pub mod block;
 pub mod eval;
 pub mod files;
 pub mod search;
+pub mod tilt;
 pub mod workspace;
 
 pub use block::{BlockScratch, BlockStats};

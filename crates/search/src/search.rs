@@ -10,8 +10,10 @@
 
 use crate::block::{BlockScratch, BlockStats};
 use crate::eval::Evaluator;
+use crate::tilt::evaluate_tilt;
+use cablespace_equilibrium::{Setup, SolverStats, solver_by_name};
 use cablespace_feasibility::{FeasibilityError, Stats, by_name};
-use cablespace_model::{Robot, arrangement::falling};
+use cablespace_model::{Mode, Robot, arrangement::falling};
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 use std::sync::Mutex;
@@ -113,6 +115,9 @@ pub struct SearchState {
     pub elapsed: f64,
     /// Feasibility tests already made.
     pub tests: u64,
+    /// Equilibrium mode: the sum of θ* (degrees) over the feasible points of each
+    /// arrangement, parallel to `counts`; empty in the other modes.
+    pub tilt_sums: Vec<f64>,
 }
 
 impl SearchState {
@@ -133,7 +138,29 @@ impl SearchState {
             counts: vec![PENDING; n as usize],
             elapsed: 0.0,
             tests: 0,
+            tilt_sums: Vec::new(),
         }
+    }
+
+    /// The index of arrangement `id` in `counts`, if it belongs to this shard.
+    pub fn index_of(&self, id: u64) -> Option<usize> {
+        let c = id / self.chunk;
+        if id >= self.total || c % self.shard.count as u64 != self.shard.index as u64 {
+            return None;
+        }
+        let i = ((c - self.shard.index as u64) / self.shard.count as u64) as usize;
+        Some(i * self.chunk as usize + (id - c * self.chunk) as usize)
+    }
+
+    /// Equilibrium mode: the mean θ* (degrees) over the feasible points of arrangement `id`;
+    /// `None` in the other modes, outside the shard, or without a feasible point.
+    pub fn mean_tilt_deg(&self, id: u64) -> Option<f64> {
+        if self.tilt_sums.is_empty() {
+            return None;
+        }
+        let k = self.index_of(id)?;
+        let n = self.counts[k];
+        (n != PRUNED && n != PENDING && n > 0).then(|| self.tilt_sums[k] / n as f64)
     }
 
     /// Offsets of each chunk in `counts`.
@@ -240,6 +267,8 @@ pub struct SearchRun {
     pub stats: Stats,
     /// Certificate-pool counters of this run ([`crate::block`]).
     pub pool: BlockStats,
+    /// Tilt-solver counters of this run (equilibrium mode).
+    pub tilt: SolverStats,
     /// Threads used.
     pub threads: usize,
 }
@@ -254,6 +283,14 @@ pub enum SearchError {
         id: u64,
         /// The failure.
         source: FeasibilityError,
+    },
+    /// The tilt solver failed (equilibrium mode; not a verdict).
+    #[error("arrangement {id}, {source}")]
+    Tilt {
+        /// The arrangement.
+        id: u64,
+        /// The failure and its grid point.
+        source: crate::tilt::TiltError,
     },
     /// Bad options.
     #[error("{0}")]
@@ -301,8 +338,19 @@ pub fn run(
     mut state: SearchState,
     hooks: Hooks<'_>,
 ) -> Result<SearchRun, SearchError> {
-    // Refuse a bad algorithm name before spawning anything.
-    by_name(&opts.algorithm).map_err(|e| SearchError::Options(e.to_string()))?;
+    // Refuse a bad algorithm name, or a robot the mode does not support, before spawning
+    // anything.
+    let equilibrium = eval.mode() == Mode::Equilibrium;
+    if equilibrium {
+        solver_by_name(&opts.algorithm).map_err(|e| SearchError::Options(e.to_string()))?;
+        let arr = eval.robot().arrangement(0).map_err(SearchError::Options)?;
+        Setup::new(eval.robot(), &arr).map_err(|e| SearchError::Options(e.to_string()))?;
+        if state.tilt_sums.len() != state.counts.len() {
+            state.tilt_sums = vec![0.0; state.counts.len()];
+        }
+    } else {
+        by_name(&opts.algorithm).map_err(|e| SearchError::Options(e.to_string()))?;
+    }
     if opts.top == Some(0) {
         return Err(SearchError::Options("--top must be at least 1".into()));
     }
@@ -323,6 +371,11 @@ pub fn run(
 
     // Shared results: counts as atomics so a checkpoint can be taken at any moment.
     let counts: Vec<AtomicU32> = state.counts.iter().map(|&c| AtomicU32::new(c)).collect();
+    let tilt_sums: Vec<AtomicU64> = state
+        .tilt_sums
+        .iter()
+        .map(|&t| AtomicU64::new(t.to_bits()))
+        .collect();
     let done: Vec<AtomicBool> = state.done.iter().map(|&d| AtomicBool::new(d)).collect();
     let threshold = AtomicU32::new(0);
     let topk = opts.top.map(|k| {
@@ -345,6 +398,7 @@ pub fn run(
     let completed_run = AtomicU64::new(0);
     let stats = Mutex::new(Stats::default());
     let pool_stats = Mutex::new(BlockStats::default());
+    let tilt_stats = Mutex::new(SolverStats::default());
     let chunk = state.chunk;
     let failure: Mutex<Option<SearchError>> = Mutex::new(None);
     let stop = AtomicBool::new(false);
@@ -367,6 +421,13 @@ pub fn run(
                 } else {
                     PENDING
                 };
+                if let Some(t) = tilt_sums.get(k) {
+                    st.tilt_sums[k] = if d {
+                        f64::from_bits(t.load(Ordering::Relaxed))
+                    } else {
+                        0.0
+                    };
+                }
             }
         }
         st.elapsed = earlier_elapsed + elapsed;
@@ -388,6 +449,58 @@ pub fn run(
                 let Some(mut ci) = take() else {
                     return;
                 };
+                if equilibrium {
+                    let mut solver = solver_by_name(&opts.algorithm).expect("checked above");
+                    let mut s0 = solver.stats();
+                    loop {
+                        if hooks.cancel.load(Ordering::Relaxed) || stop.load(Ordering::Relaxed) {
+                            return;
+                        }
+                        let c = state.chunks[ci];
+                        let ids = chunk_ids(c, total, chunk);
+                        let mut local_tests = 0u64;
+                        for (j, id) in ids.clone().enumerate() {
+                            let arr = robot.arrangement(id).expect("id in range");
+                            let th = topk.as_ref().map(|_| &threshold);
+                            let (ev, tsum) = match evaluate_tilt(eval, &arr, solver.as_mut(), th) {
+                                Ok(r) => r,
+                                Err(source) => {
+                                    failure
+                                        .lock()
+                                        .unwrap()
+                                        .get_or_insert(SearchError::Tilt { id, source });
+                                    stop.store(true, Ordering::Relaxed);
+                                    return;
+                                }
+                            };
+                            local_tests += ev.tested as u64;
+                            saved.fetch_add(points - ev.tested as u64, Ordering::Relaxed);
+                            let value = if ev.pruned { PRUNED } else { ev.n_feasible };
+                            counts[offsets[ci] + j].store(value, Ordering::Relaxed);
+                            tilt_sums[offsets[ci] + j].store(tsum.to_bits(), Ordering::Relaxed);
+                            if !ev.pruned
+                                && let Some(t) = &topk
+                                && let Some(th) = t.lock().unwrap().push(ev.n_feasible)
+                            {
+                                threshold.fetch_max(th, Ordering::Relaxed);
+                            }
+                            if hooks.cancel.load(Ordering::Relaxed) || stop.load(Ordering::Relaxed)
+                            {
+                                return;
+                            }
+                        }
+                        tests.fetch_add(local_tests, Ordering::Relaxed);
+                        done[ci].store(true, Ordering::Release);
+                        completed_run.fetch_add(ids.count() as u64, Ordering::Relaxed);
+                        let s1 = solver.stats();
+                        *tilt_stats.lock().unwrap() += s1 - s0;
+                        s0 = s1;
+                        match take() {
+                            Some(c) => ci = c,
+                            None => return,
+                        }
+                    }
+                }
                 let mut algo = by_name(&opts.algorithm).expect("checked above");
                 let mut scratch = BlockScratch::new(eval);
                 let (mut arrs, mut evs) = (Vec::new(), Vec::new());
@@ -515,6 +628,7 @@ pub fn run(
         tests_saved: saved.load(Ordering::Relaxed),
         stats: stats.into_inner().unwrap(),
         pool: pool_stats.into_inner().unwrap(),
+        tilt: tilt_stats.into_inner().unwrap(),
         threads,
     })
 }

@@ -1,6 +1,8 @@
 //! The static workspace of one arrangement: verdict and margin at every grid point.
 
 use crate::eval::Evaluator;
+use crate::tilt::TiltError;
+use cablespace_equilibrium::{Equilibrium, Setup, TiltSolver};
 use cablespace_feasibility::{Feasibility, FeasibilityError};
 use cablespace_model::Arrangement;
 
@@ -12,8 +14,13 @@ pub struct Workspace {
     /// Whether each point counts (s* > −tol).
     pub feasible: Vec<bool>,
     /// The margin s* at each point (N); −∞ where the equalities have no solution
-    /// (zero-length cable, wrench outside the range of W_TP). Never NaN.
+    /// (zero-length cable, wrench outside the range of W_TP). Never NaN. In equilibrium
+    /// mode: the tension margin at the equilibrium of least tilt, −∞ where no admissible
+    /// orientation exists within θ_max.
     pub margin: Vec<f64>,
+    /// Equilibrium mode: the equilibrium of least tilt at each point (`None` where no
+    /// admissible orientation exists within θ_max); empty in the other modes.
+    pub equilibria: Vec<Option<Equilibrium>>,
 }
 
 impl Workspace {
@@ -46,6 +53,7 @@ pub fn workspace(
         points: Vec::with_capacity(grid.len()),
         feasible: Vec::with_capacity(grid.len()),
         margin: Vec::with_capacity(grid.len()),
+        equilibria: Vec::new(),
     };
     let mut p = *eval.template();
     for i in 0..grid.len() {
@@ -64,6 +72,47 @@ pub fn workspace(
             ws.feasible.push(false);
             ws.margin.push(f64::NEG_INFINITY);
         }
+    }
+    Ok(ws)
+}
+
+/// The workspace of `arr` in equilibrium mode: θ* and its equilibrium at every grid point
+/// (the same solver and test the search counts with).
+pub fn tilt_workspace(
+    eval: &Evaluator,
+    arr: &Arrangement,
+    solver: &mut dyn TiltSolver,
+) -> Result<Workspace, TiltError> {
+    let grid = eval.grid();
+    let setup = Setup::new(eval.robot(), arr).map_err(|source| TiltError {
+        point: 0,
+        x: grid.min.x,
+        y: grid.min.y,
+        z: grid.min.z,
+        source,
+    })?;
+    let mut ws = Workspace {
+        points: Vec::with_capacity(grid.len()),
+        feasible: Vec::with_capacity(grid.len()),
+        margin: Vec::with_capacity(grid.len()),
+        equilibria: Vec::with_capacity(grid.len()),
+    };
+    for point in 0..grid.len() {
+        let p = grid.point(point);
+        let found = solver
+            .solve(&setup, &p, eval.tol())
+            .map_err(|source| TiltError {
+                point,
+                x: p.x,
+                y: p.y,
+                z: p.z,
+                source,
+            })?;
+        ws.points.push([p.x, p.y, p.z]);
+        ws.feasible.push(found.is_some());
+        ws.margin
+            .push(found.map_or(f64::NEG_INFINITY, |e| e.margin));
+        ws.equilibria.push(found);
     }
     Ok(ws)
 }

@@ -1,0 +1,154 @@
+//! Equilibrium mode in the search (docs/model.md §9): one arrangement on the grid with a
+//! tilt solver of `cablespace-equilibrium`, point by point in grid order.
+
+use crate::eval::{Evaluation, Evaluator};
+use cablespace_equilibrium::{EquilibriumError, Setup, TiltSolver};
+use cablespace_model::Arrangement;
+use std::sync::atomic::{AtomicU32, Ordering};
+
+/// A failure of the tilt solver at one grid point: never a verdict.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("grid point {point} ({x}, {y}, {z}): {source}")]
+pub struct TiltError {
+    /// The grid point index.
+    pub point: usize,
+    /// Its coordinates.
+    pub x: f64,
+    /// y.
+    pub y: f64,
+    /// z.
+    pub z: f64,
+    /// The failure.
+    pub source: EquilibriumError,
+}
+
+/// N_S of one arrangement in equilibrium mode and the sum of θ* (degrees) over its feasible
+/// points, in grid order. With `threshold`, stops as soon as the arrangement can no longer
+/// reach `threshold` feasible points (the same sound pruning as the other modes).
+pub fn evaluate_tilt(
+    eval: &Evaluator,
+    arr: &Arrangement,
+    solver: &mut dyn TiltSolver,
+    threshold: Option<&AtomicU32>,
+) -> Result<(Evaluation, f64), TiltError> {
+    let grid = eval.grid();
+    let total = grid.len() as u32;
+    let setup = Setup::new(eval.robot(), arr).map_err(|source| TiltError {
+        point: 0,
+        x: grid.min.x,
+        y: grid.min.y,
+        z: grid.min.z,
+        source,
+    })?;
+    let (mut n_feasible, mut tilt_sum) = (0u32, 0.0f64);
+    for point in 0..grid.len() {
+        let p = grid.point(point);
+        let found = solver
+            .solve(&setup, &p, eval.tol())
+            .map_err(|source| TiltError {
+                point,
+                x: p.x,
+                y: p.y,
+                z: p.z,
+                source,
+            })?;
+        if let Some(e) = found {
+            n_feasible += 1;
+            tilt_sum += e.tilt.to_degrees();
+        }
+        if let Some(th) = threshold {
+            let remaining = total - point as u32 - 1;
+            if n_feasible + remaining < th.load(Ordering::Relaxed) {
+                return Ok((
+                    Evaluation {
+                        n_feasible,
+                        tested: point as u32 + 1,
+                        pruned: true,
+                    },
+                    tilt_sum,
+                ));
+            }
+        }
+    }
+    Ok((
+        Evaluation {
+            n_feasible,
+            tested: total,
+            pruned: false,
+        },
+        tilt_sum,
+    ))
+}
+
+/// The first columns of a workspace in equilibrium mode (CSV header), before the tensions
+/// `ten_<cable>` and `curvature`.
+pub const TILT_HEADER: &str = "x,y,z,feasible,margin,tilt_deg,rot_x,rot_y,rot_z";
+
+/// The CSV of a workspace in equilibrium mode: [`TILT_HEADER`], then `ten_<cable>` (N) for
+/// every cable in cable order and `curvature` (N·m). Where no admissible orientation exists
+/// within θ_max: `feasible` 0, margin `-inf` and empty fields. Never NaN.
+pub fn tilt_workspace_csv(ws: &crate::Workspace, cables: &[String]) -> String {
+    use cablespace_output::csv::push_f64;
+    let mut s = String::with_capacity(ws.points.len() * 160);
+    s.push_str(TILT_HEADER);
+    for c in cables {
+        s.push_str(",ten_");
+        s.push_str(c);
+    }
+    s.push_str(",curvature\n");
+    for (i, p) in ws.points.iter().enumerate() {
+        for c in p {
+            push_f64(&mut s, *c).expect("finite point");
+            s.push(',');
+        }
+        match ws.equilibria.get(i).copied().flatten() {
+            Some(e) => {
+                s.push_str("1,");
+                push_f64(&mut s, e.margin).expect("finite margin");
+                s.push(',');
+                push_f64(&mut s, e.tilt.to_degrees()).expect("finite tilt");
+                for k in 0..3 {
+                    s.push(',');
+                    push_f64(&mut s, e.phi[k]).expect("finite rotation");
+                }
+                for t in &e.tensions[..cables.len()] {
+                    s.push(',');
+                    push_f64(&mut s, *t).expect("finite tension");
+                }
+                s.push(',');
+                push_f64(&mut s, e.curvature).expect("finite curvature");
+            }
+            None => {
+                s.push_str("0,-inf,,,,");
+                for _ in 0..cables.len() {
+                    s.push(',');
+                }
+                s.push(',');
+            }
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// One point of a workspace in equilibrium mode as JSON (the CSV's fields; `null` where the
+/// CSV is empty).
+pub fn tilt_point_json(
+    p: &[f64; 3],
+    e: Option<&cablespace_equilibrium::Equilibrium>,
+    n: usize,
+) -> serde_json::Value {
+    match e {
+        Some(e) => serde_json::json!({
+            "x": p[0], "y": p[1], "z": p[2], "feasible": true, "margin": e.margin,
+            "tilt_deg": e.tilt.to_degrees(),
+            "rot_x": e.phi[0], "rot_y": e.phi[1], "rot_z": e.phi[2],
+            "tensions": &e.tensions[..n], "curvature": e.curvature,
+        }),
+        None => serde_json::json!({
+            "x": p[0], "y": p[1], "z": p[2], "feasible": false, "margin": null,
+            "tilt_deg": null, "rot_x": null, "rot_y": null, "rot_z": null,
+            "tensions": null, "curvature": null,
+        }),
+    }
+}
