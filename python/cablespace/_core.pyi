@@ -214,7 +214,17 @@ class Workspace:
 
     @property
     def margin(self) -> npt.NDArray[np.float64]:
-        """(N,) margin s* (N), −inf where the equalities have no solution."""
+        """(N,) margin s* (N), −inf where the equalities have no solution (equilibrium mode:
+        the tension margin at the least-tilt equilibrium, −inf where none)."""
+
+    @property
+    def tilt(self) -> npt.NDArray[np.float64]:
+        """(N,) equilibrium mode: θ* (degrees), NaN where no admissible orientation exists
+        within θ_max (all NaN in the other modes)."""
+
+    @property
+    def rotation(self) -> npt.NDArray[np.float64]:
+        """(N, 3) equilibrium mode: rotation vector φ (rad) of R R0ᵀ, NaN rows where none."""
 
     @property
     def ratio(self) -> float:

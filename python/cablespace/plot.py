@@ -8,7 +8,8 @@ notebook by leaving it as the cell's value.
   Fig. 6b);
 - :func:`arrangement` — the top plate with its anchor candidates and each cable's anchor →
   exit (the paper's Fig. 6a);
-- :func:`ranking_histogram` — the distribution of the workspace ratio R_S over a search.
+- :func:`ranking_histogram` — the distribution of the workspace ratio R_S over a search;
+- :func:`tilt` — equilibrium mode: the grid coloured by the least admissible tilt θ*.
 
 Install matplotlib with ``pip install "cablespace[plot]"`` (or ``pip install matplotlib``).
 """
@@ -25,7 +26,7 @@ if TYPE_CHECKING:
     from ._core import Robot, SearchResult, Workspace
     from ._core import _Divisions
 
-__all__ = ["workspace", "arrangement", "ranking_histogram"]
+__all__ = ["workspace", "arrangement", "ranking_histogram", "tilt"]
 
 
 def _figure(**kwargs: Any) -> Figure:
@@ -104,6 +105,55 @@ def workspace(
         title
         or f"{robot.name}: arrangement {id}, {ws.mode} — N_S = {ws.n_feasible}/{len(ws)}, R_S = {ws.ratio:.3f}"
     )
+    return fig
+
+
+def tilt(
+    robot: Robot,
+    id: int,
+    divisions: Optional[_Divisions] = None,
+    algorithm: Optional[str] = None,
+    *,
+    ws: Optional[Workspace] = None,
+    title: Optional[str] = None,
+) -> Figure:
+    """Equilibrium mode: the grid of arrangement ``id`` coloured by θ*, the least tilt (°) at
+    which the plate balances stably with its tensions in bounds; points without such an
+    orientation within ``workspace.tilt_max_deg`` are faint grey.
+
+    ``divisions`` and ``algorithm`` are passed to :meth:`Robot.workspace` with
+    ``mode="equilibrium"``; pass ``ws`` (an equilibrium-mode workspace) to plot one already
+    computed.
+    """
+    if ws is None:
+        ws = robot.workspace(id, mode="equilibrium", divisions=divisions, algorithm=algorithm)
+    elif ws.id != id:
+        raise ValueError(f"ws is the workspace of arrangement {ws.id}, not {id}")
+    if ws.mode != "equilibrium":
+        raise ValueError(f"ws is a {ws.mode}-mode workspace: tilt needs mode='equilibrium'")
+    fig = _figure(figsize=(7.0, 6.0))
+    ax: Any = fig.add_subplot(projection="3d")
+    pts, ok = ws.points, ws.feasible
+    if (~ok).any():
+        q = pts[~ok]
+        ax.scatter(q[:, 0], q[:, 1], q[:, 2], s=2, c="0.8", alpha=0.25, label="no admissible tilt")
+    if ok.any():
+        p = pts[ok]
+        sc = ax.scatter(p[:, 0], p[:, 1], p[:, 2], s=14, c=ws.tilt[ok], cmap="plasma", depthshade=False, label="feasible")
+        fig.colorbar(sc, ax=ax, shrink=0.6, pad=0.1, label="tilt θ* (deg)")
+    lo, hi = robot.frame
+    for a, b in _box_edges(lo, hi):
+        ax.plot(*zip(a, b), color="0.5", linewidth=0.6)
+    ex = robot.exit_points
+    ax.scatter(ex[:, 0], ex[:, 1], ex[:, 2], marker="^", s=40, c="tab:red", label="exit points")
+    _equal_aspect(ax, np.minimum(lo, ex.min(axis=0)), np.maximum(hi, ex.max(axis=0)))
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_zlabel("z (m)")
+    ax.legend(loc="upper left", fontsize=8)
+    t = ws.tilt[ok]
+    stats = f", θ* mean {t.mean():.2f}°, max {t.max():.2f}°" if ok.any() else ""
+    ax.set_title(title or f"{robot.name}: arrangement {id}, equilibrium — N_S = {ws.n_feasible}/{len(ws)}{stats}")
     return fig
 
 

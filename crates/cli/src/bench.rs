@@ -33,6 +33,25 @@ pub enum BenchCommand {
         #[arg(long)]
         json: bool,
     },
+    /// Equilibrium mode: median µs per point of the tilt solvers (random arrangements, grid
+    /// points in order) and the agreement of `screen-sqp` with `reference` on random
+    /// arrangements and points (all cores); exit 1 on any disagreement or error.
+    Equilibrium {
+        /// Timed points of the fast solver (the reference gets 1 %).
+        #[arg(long, default_value_t = 20_000)]
+        samples: usize,
+        /// Agreement cases.
+        #[arg(long, default_value_t = 2_000)]
+        cases: u64,
+        #[command(flatten)]
+        config: ConfigArgs,
+        /// Seed.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// One JSON object on stdout instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
     /// Compare every algorithm with `reference` on many random, near-boundary and
     /// degenerate cases (both modes, several μ and tension bounds).
     Agreement {
@@ -58,6 +77,13 @@ pub fn run(cmd: BenchCommand) -> CmdResult {
             json,
         } => feasibility(samples, &config, &eval, seed, json),
         BenchCommand::Agreement { cases, seed, json } => agreement(cases, seed, json),
+        BenchCommand::Equilibrium {
+            samples,
+            cases,
+            config,
+            seed,
+            json,
+        } => crate::bench_tilt::run(&config, samples, cases, seed, json),
     }
 }
 

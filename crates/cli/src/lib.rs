@@ -5,6 +5,7 @@
 #![deny(missing_docs)]
 
 mod bench;
+mod bench_tilt;
 mod commands;
 mod mcap_out;
 

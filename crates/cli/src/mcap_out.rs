@@ -1,7 +1,6 @@
 //! Foxglove scenes (MCAP) of arrangements and their workspaces.
 
 use crate::Failure;
-use cablespace_feasibility::by_name;
 use cablespace_model::{Arrangement, Robot, Role};
 use cablespace_output::mcap::{Anchor, Cable, GridPoint, Scene, SceneWriter};
 use cablespace_search::files::ranking_rows;
@@ -13,7 +12,8 @@ use std::path::Path;
 pub const DEFAULT_MCAP_TOP: usize = 100;
 
 /// The scene of `arr` with workspace `ws`: cables drawn at the feasible point nearest the
-/// grid centre (the centre itself when no point is feasible).
+/// grid centre (the centre itself when no point is feasible), the plate at the config
+/// orientation, or in equilibrium mode at its equilibrium orientation there.
 pub fn scene(robot: &Robot, arr: &Arrangement, ws: &Workspace, label: String) -> Scene {
     let lo = Vector3::from(ws.points[0]);
     let hi = Vector3::from(*ws.points.last().expect("grid has points"));
@@ -26,7 +26,13 @@ pub fn scene(robot: &Robot, arr: &Arrangement, ws: &Workspace, label: String) ->
             da.total_cmp(&db).then(a.cmp(&b))
         });
     let p = pick.map_or(centre, |i| Vector3::from(ws.points[i]));
-    let q = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(robot.rotation));
+    // Equilibrium mode: the plate at its equilibrium orientation R = exp([φ]×) R0 there.
+    let rot = pick
+        .and_then(|i| ws.equilibria.get(i).copied().flatten())
+        .map_or(robot.rotation, |e| {
+            cablespace_equilibrium::exp_so3(&e.phi) * robot.rotation
+        });
+    let q = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(rot));
     let names = robot.cable_names();
     Scene {
         frame_min: robot.frame_min.into(),
@@ -60,7 +66,7 @@ pub fn scene(robot: &Robot, arr: &Arrangement, ws: &Workspace, label: String) ->
                 exit_name: robot.exits[e].name.clone(),
                 anchor_name: robot.anchors[a].name.clone(),
                 exit_world: robot.exits[e].position.into(),
-                anchor_world: robot.anchor_world(a, &p).into(),
+                anchor_world: (p + rot * robot.anchors[a].position).into(),
             })
             .collect(),
         grid: ws
@@ -106,10 +112,9 @@ pub fn write_search_scenes(
     let robot = eval.robot();
     let rows = ranking_rows(robot, ranked, eval.grid().len());
     let mut w = SceneWriter::create(path).map_err(|e| Failure::input(format!("--mcap: {e}")))?;
-    let mut algo = by_name(algorithm).map_err(Failure::input)?;
     for row in &rows {
         let arr = robot.arrangement(row.id).map_err(Failure::runtime)?;
-        let ws = cablespace_search::workspace(eval, &arr, algo.as_mut())
+        let ws = cablespace_search::files::best_workspace(eval, algorithm, row.id)
             .map_err(|e| Failure::runtime(format!("arrangement {}: {e}", row.id)))?;
         let t = row.rank * 1_000_000_000;
         let label = format!(

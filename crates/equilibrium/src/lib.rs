@@ -13,9 +13,11 @@
 //! - [`scan`]: the global scan of the tilt ball along rays (the reference, and the fast
 //!   solver's fallback);
 //! - [`sqp`]: the local SQP solver;
-//! - [`solver`]: [`ReferenceSolver`] and [`FastSolver`] behind [`TiltSolver`].
+//! - [`solver`]: [`ReferenceSolver`] and [`FastSolver`] behind [`TiltSolver`];
+//! - [`agreement`]: the fast solver against the reference, with the boundary band.
 #![deny(missing_docs)]
 
+pub mod agreement;
 pub mod pose;
 pub mod scan;
 pub mod screen;

@@ -30,6 +30,8 @@ pub struct Screen {
     pub rejected: u64,
     /// Of those, the points that needed the 27 cells.
     pub cells: u64,
+    /// LPs solved.
+    pub lps: u64,
 }
 
 impl std::fmt::Debug for Screen {
@@ -56,6 +58,7 @@ impl Screen {
             tested: 0,
             rejected: 0,
             cells: 0,
+            lps: 0,
         }
     }
 
@@ -183,6 +186,76 @@ impl Screen {
         true
     }
 
+    /// Whether the whole ball |φ| ≤ θ_max is rejected (the first test of
+    /// [`Screen::rejects`]).
+    pub fn rejects_ball(&mut self, s: &Setup, p: &Vector3<f64>, tol: f64) -> bool {
+        self.tested += 1;
+        let theta = s.tilt_max * (1.0 + 1e-9);
+        let whole = 2.0 * (theta / 2.0).min(std::f64::consts::FRAC_PI_2).sin();
+        let r = self.rejects_cell(s, p, tol, &Vector3::zeros(), whole);
+        self.rejected += r as u64;
+        r
+    }
+
+    /// Branch and bound over the tilt ball: the cubes of a 3×3×3 grid over
+    /// [−θ_max, θ_max]³ (those that meet the ball), each screened about its centre with
+    /// its circumradius, the ones not rejected split in 8, down to `depth` splits. Returns
+    /// the cubes no screen rejected, as (centre, half side), in `live` — every admissible
+    /// orientation within θ_max lies in one of them — or `false` when more than `budget`
+    /// LPs would be needed (nothing is proved then).
+    pub fn live_cells(
+        &mut self,
+        s: &Setup,
+        p: &Vector3<f64>,
+        tol: f64,
+        depth: usize,
+        budget: usize,
+        live: &mut Vec<(Vector3<f64>, f64)>,
+    ) -> bool {
+        live.clear();
+        let theta = s.tilt_max * (1.0 + 1e-9);
+        let h0 = theta / 3.0;
+        let mut stack: Vec<(Vector3<f64>, f64, usize)> = Vec::with_capacity(64);
+        for k in (0..27).rev() {
+            let c = Vector3::new(
+                (k % 3) as f64 - 1.0,
+                ((k / 3) % 3) as f64 - 1.0,
+                (k / 9) as f64 - 1.0,
+            ) * (2.0 * h0);
+            stack.push((c, h0, 0));
+        }
+        let mut lps = 0;
+        while let Some((c, h, d)) = stack.pop() {
+            // The cube's nearest point to the origin: skip cubes outside the ball.
+            let near = c.map(|x| (x.abs() - h).max(0.0)).norm();
+            if near > theta {
+                continue;
+            }
+            lps += 1;
+            if lps > budget {
+                return false;
+            }
+            let rho = h * 3f64.sqrt() * (1.0 + 1e-9);
+            if self.rejects_cell(s, p, tol, &c, rho) {
+                continue;
+            }
+            if d == depth {
+                live.push((c, h));
+            } else {
+                let q = h / 2.0;
+                for k in 0..8 {
+                    let o = Vector3::new(
+                        if k & 1 == 0 { -q } else { q },
+                        if k & 2 == 0 { -q } else { q },
+                        if k & 4 == 0 { -q } else { q },
+                    );
+                    stack.push((c + o, q, d + 1));
+                }
+            }
+        }
+        true
+    }
+
     fn rejects_cell(
         &mut self,
         s: &Setup,
@@ -191,6 +264,7 @@ impl Screen {
         center: &Vector3<f64>,
         chord: f64,
     ) -> bool {
+        self.lps += 1;
         if !Screen::build(&mut self.lp, s, p, tol, center, chord) {
             return false;
         }

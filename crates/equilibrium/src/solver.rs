@@ -17,19 +17,28 @@ pub struct SolverStats {
     pub screened: u64,
     /// Points the local solver (SQP from φ = 0) settled as feasible.
     pub local: u64,
+    /// Of the screened points, those proved infeasible by the branch and bound over cells.
+    pub cells: u64,
+    /// Points settled by SQP from the cells the branch and bound left.
+    pub cell_local: u64,
     /// Points that needed the global scan.
     pub scanned: u64,
     /// Evaluations of the pose (columns, M, w′).
     pub evals: u64,
+    /// Screen LPs solved.
+    pub lps: u64,
 }
 
 impl std::ops::AddAssign for SolverStats {
     fn add_assign(&mut self, o: SolverStats) {
         self.points += o.points;
         self.screened += o.screened;
+        self.cells += o.cells;
+        self.cell_local += o.cell_local;
         self.local += o.local;
         self.scanned += o.scanned;
         self.evals += o.evals;
+        self.lps += o.lps;
     }
 }
 
@@ -39,9 +48,12 @@ impl std::ops::Sub for SolverStats {
         SolverStats {
             points: self.points - o.points,
             screened: self.screened - o.screened,
+            cells: self.cells - o.cells,
+            cell_local: self.cell_local - o.cell_local,
             local: self.local - o.local,
             scanned: self.scanned - o.scanned,
             evals: self.evals - o.evals,
+            lps: self.lps - o.lps,
         }
     }
 }
@@ -122,13 +134,21 @@ impl TiltSolver for ReferenceSolver {
     }
 }
 
-/// The fast solver: the sound screen, then SQP from the level orientation, then (when the
-/// local solver does not settle the point) the coarse global scan, polished by SQP.
+/// The fast solver: the sound screen of the whole tilt ball, SQP from the level
+/// orientation, then a branch and bound over cells of the ball (every cell screened; a
+/// point whose cells are all rejected is proved infeasible) with SQP from each cell left,
+/// and only when that settles nothing, the coarse global scan polished by SQP.
 pub struct FastSolver {
     screen: Screen,
     dirs: Vec<Vector3<f64>>,
+    live: Vec<(Vector3<f64>, f64)>,
     stats: SolverStats,
 }
+
+/// Splits of the branch and bound over the tilt ball (cells of side 2θ_max/3/2^depth).
+pub const CELL_DEPTH: usize = 2;
+/// Most screen LPs per point in the branch and bound; beyond, the global scan decides.
+pub const CELL_BUDGET: usize = 400;
 
 impl FastSolver {
     /// A fresh fast solver.
@@ -136,6 +156,7 @@ impl FastSolver {
         FastSolver {
             screen: Screen::new(),
             dirs: fibonacci_sphere(COARSE_SCAN.directions),
+            live: Vec::new(),
             stats: SolverStats::default(),
         }
     }
@@ -162,7 +183,7 @@ impl TiltSolver for FastSolver {
         if !s.bounds_possible() {
             return Ok(None);
         }
-        if self.screen.rejects(s, p, tol) {
+        if self.screen.rejects_ball(s, p, tol) {
             self.stats.screened += 1;
             return Ok(None);
         }
@@ -175,6 +196,41 @@ impl TiltSolver for FastSolver {
             self.stats.evals += evals;
             return Ok(Some(e));
         }
+        // Branch and bound: the cells no screen rejects hold every admissible orientation.
+        let mut live = std::mem::take(&mut self.live);
+        let proved = self
+            .screen
+            .live_cells(s, p, tol, CELL_DEPTH, CELL_BUDGET, &mut live);
+        if proved && live.is_empty() {
+            self.live = live;
+            self.stats.screened += 1;
+            self.stats.cells += 1;
+            self.stats.evals += evals;
+            return Ok(None);
+        }
+        let mut best: Option<Equilibrium> = None;
+        if proved {
+            // SQP from each live cell, nearest first, while a cell may still beat the best.
+            live.sort_by(|a, b| (a.0.norm() - a.1).total_cmp(&(b.0.norm() - b.1)));
+            for &(c, h) in &live {
+                let lower = (c.norm() - h * 3f64.sqrt()).max(0.0);
+                if best.is_some_and(|b| b.tilt <= lower) {
+                    break;
+                }
+                if let Local::Converged(e) = sqp::solve(s, p, &c, &mut evals)
+                    && e.counts(s, tol)
+                    && best.is_none_or(|b| e.tilt < b.tilt)
+                {
+                    best = Some(e);
+                }
+            }
+        }
+        self.live = live;
+        if best.is_some() {
+            self.stats.cell_local += 1;
+            self.stats.evals += evals;
+            return Ok(best);
+        }
         self.stats.scanned += 1;
         let mut rays = Rays::new(s, p, tol);
         let found = scan(&mut rays, &self.dirs, &COARSE_SCAN, s.tilt_max);
@@ -185,7 +241,10 @@ impl TiltSolver for FastSolver {
     }
 
     fn stats(&self) -> SolverStats {
-        self.stats
+        SolverStats {
+            lps: self.screen.lps,
+            ..self.stats
+        }
     }
 }
 

@@ -1,0 +1,148 @@
+//! `cablespace bench equilibrium`: the tilt solvers' speed per point and the fast solver's
+//! agreement with the reference (docs/model.md §9).
+
+use crate::commands::load_robot;
+use crate::{CmdResult, ConfigArgs, Failure};
+use cablespace_equilibrium::agreement::{Agreement, Rng, TILT_BAND_DEG, agreement};
+use cablespace_equilibrium::{FastSolver, ReferenceSolver, Setup, TiltSolver};
+use rayon::prelude::*;
+use std::time::Instant;
+
+fn median(v: &mut [f64]) -> f64 {
+    if v.is_empty() {
+        return 0.0;
+    }
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+/// Runs the benchmark: `samples` timed points (whole grids of random arrangements, in grid
+/// order) for the fast solver and `samples / 100` for the reference, then `cases` agreement
+/// cases on all cores.
+pub fn run(args: &ConfigArgs, samples: usize, cases: u64, seed: u64, json: bool) -> CmdResult {
+    let robot = load_robot(args)?;
+    let arr0 = robot.arrangement(0).map_err(Failure::input)?;
+    Setup::new(&robot, &arr0).map_err(|e| Failure::input(e.to_string()))?;
+    let tol = cablespace_feasibility::DEFAULT_TOL;
+    let grid = &robot.workspace.grid;
+    let total = robot.arrangements().count();
+    let mut rng = Rng::new(seed);
+    let time =
+        |solver: &mut dyn TiltSolver, n: usize, rng: &mut Rng| -> Result<Vec<f64>, Failure> {
+            let mut times = Vec::with_capacity(n);
+            while times.len() < n {
+                let arr = robot
+                    .arrangement(rng.below(total))
+                    .map_err(Failure::input)?;
+                let s = Setup::new(&robot, &arr).map_err(|e| Failure::input(e.to_string()))?;
+                for i in 0..grid.len() {
+                    let p = grid.point(i);
+                    let t0 = Instant::now();
+                    solver.solve(&s, &p, tol).map_err(Failure::runtime)?;
+                    times.push(t0.elapsed().as_secs_f64());
+                    if times.len() >= n {
+                        break;
+                    }
+                }
+            }
+            Ok(times)
+        };
+    let mut fast = FastSolver::new();
+    let mut tf = time(&mut fast, samples, &mut rng)?;
+    let fast_stats = fast.stats();
+    let mean_fast = tf.iter().sum::<f64>() / tf.len().max(1) as f64;
+    let med_fast = median(&mut tf);
+    let mut reference = ReferenceSolver::new();
+    let mut tr = time(&mut reference, (samples / 100).max(1), &mut rng)?;
+    let mean_ref = tr.iter().sum::<f64>() / tr.len().max(1) as f64;
+    let med_ref = median(&mut tr);
+    // Agreement on all cores, in parts of fixed seeds (the counts do not depend on the
+    // thread count).
+    let parts = 64u64;
+    let start = Instant::now();
+    let results: Vec<Result<Agreement, String>> = (0..parts)
+        .into_par_iter()
+        .map(|k| {
+            let n = cases / parts + u64::from(k < cases % parts);
+            let mut f = FastSolver::new();
+            let mut r = ReferenceSolver::new();
+            agreement(
+                &robot,
+                &mut f,
+                &mut r,
+                n,
+                seed.wrapping_mul(1_000_003) + k,
+                tol,
+            )
+            .map_err(|e| e.to_string())
+        })
+        .collect();
+    let mut a = Agreement::default();
+    for r in results {
+        let r = r.map_err(Failure::runtime)?;
+        a.cases += r.cases;
+        a.agree += r.agree;
+        a.disagree += r.disagree;
+        a.boundary += r.boundary;
+        a.fast_lower += r.fast_lower;
+        a.feasible += r.feasible;
+        a.errors += r.errors;
+    }
+    let agreement_s = start.elapsed().as_secs_f64();
+    if json {
+        let v = serde_json::json!({
+            "robot": robot.name,
+            "tilt_max_deg": robot.workspace.tilt_max_deg,
+            "timing": {
+                "fast": {"name": "screen-sqp", "points": tf.len(), "median_us": med_fast * 1e6, "mean_us": mean_fast * 1e6,
+                         "screened": fast_stats.screened, "settled_by_local_solver": fast_stats.local, "global_scans": fast_stats.scanned},
+                "reference": {"name": "reference", "points": tr.len(), "median_us": med_ref * 1e6, "mean_us": mean_ref * 1e6},
+            },
+            "cases": a.cases,
+            "tilt_band_deg": TILT_BAND_DEG,
+            "algorithms": [{"name": "screen-sqp", "agree": a.agree, "disagree": a.disagree, "boundary": a.boundary,
+                            "fast_lower": a.fast_lower, "both_feasible": a.feasible, "errors": a.errors, "passed": a.passed()}],
+            "agreement_seconds": agreement_s,
+        });
+        println!("{}", serde_json::to_string_pretty(&v).expect("json"));
+    } else {
+        println!(
+            "equilibrium mode, robot {}, θ_max = {}°",
+            robot.name, robot.workspace.tilt_max_deg
+        );
+        println!(
+            "screen-sqp: median {:.1} µs per point, mean {:.1} µs ({} points; screened {}, local {}, scans {})",
+            med_fast * 1e6,
+            mean_fast * 1e6,
+            tf.len(),
+            fast_stats.screened,
+            fast_stats.local,
+            fast_stats.scanned
+        );
+        println!(
+            "reference:  median {:.1} µs per point, mean {:.1} µs ({} points): median ratio {:.0}×",
+            med_ref * 1e6,
+            mean_ref * 1e6,
+            tr.len(),
+            med_ref / med_fast.max(1e-12)
+        );
+        println!(
+            "agreement on {} cases ({:.1} s): {} agree ({} both feasible), {} disagree, {} boundary (±{}° or edge of admissibility), {} fast lower, {} errors: {}",
+            a.cases,
+            agreement_s,
+            a.agree,
+            a.feasible,
+            a.disagree,
+            a.boundary,
+            TILT_BAND_DEG,
+            a.fast_lower,
+            a.errors,
+            if a.passed() { "passed" } else { "FAILED" }
+        );
+    }
+    if a.passed() {
+        Ok(())
+    } else {
+        Err(Failure::runtime("equilibrium agreement failed"))
+    }
+}

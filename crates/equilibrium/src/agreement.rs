@@ -1,0 +1,149 @@
+//! Agreement of a solver with the reference on random arrangements and points, with one
+//! definition of the boundary band (docs/model.md §9):
+//! - both answers infeasible, or both feasible with tilts within [`TILT_BAND_DEG`]: agree;
+//! - either answer's equilibrium lies on the edge of admissibility — a tension within
+//!   [`MARGIN_BAND`]·max(tol, 1e-9 F) of a bound, a curvature below [`CURVATURE_BAND`]·F·L
+//!   (near-neutral stability), or a tilt within [`TILT_BAND_DEG`] of θ_max: boundary, not
+//!   counted;
+//! - otherwise: a disagreement. A fast tilt *below* the reference's by more than the band is
+//!   counted apart (`fast_lower`): it is a verified equilibrium the reference's finite scan
+//!   missed, not a wrong answer.
+
+use crate::EquilibriumError;
+use crate::setup::Setup;
+use crate::solver::TiltSolver;
+use crate::verify::Equilibrium;
+use cablespace_model::Robot;
+use nalgebra::Vector3;
+
+/// Tilts closer than this (degrees) agree.
+pub const TILT_BAND_DEG: f64 = 0.05;
+/// Tension margins below this many tolerances are boundary.
+pub const MARGIN_BAND: f64 = 10.0;
+/// Non-dimensional curvatures below this are boundary.
+pub const CURVATURE_BAND: f64 = 1e-4;
+
+/// The counts of an agreement run.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Agreement {
+    /// Cases run.
+    pub cases: u64,
+    /// Both infeasible, or both feasible within the tilt band.
+    pub agree: u64,
+    /// Outside the band, the answers differ (a verdict, or a fast tilt above the reference's).
+    pub disagree: u64,
+    /// Inside the band.
+    pub boundary: u64,
+    /// The fast tilt is below the reference's by more than the band (both verified).
+    pub fast_lower: u64,
+    /// Of the cases, those both found feasible.
+    pub feasible: u64,
+    /// Errors of either solver.
+    pub errors: u64,
+}
+
+impl Agreement {
+    /// Whether the run passed: no disagreement and no error.
+    pub fn passed(&self) -> bool {
+        self.disagree == 0 && self.errors == 0
+    }
+}
+
+/// A small deterministic generator (xorshift64*), so that a run is reproducible by its seed.
+#[derive(Debug, Clone)]
+pub struct Rng(u64);
+
+impl Rng {
+    /// A generator from `seed`.
+    pub fn new(seed: u64) -> Rng {
+        Rng(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1)
+    }
+    /// The next 64 random bits.
+    pub fn next(&mut self) -> u64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        self.0.wrapping_mul(0x2545_F491_4F6C_DD1D)
+    }
+    /// Uniform in [0, 1).
+    pub fn unit(&mut self) -> f64 {
+        (self.next() >> 11) as f64 / (1u64 << 53) as f64
+    }
+    /// Uniform in 0..n.
+    pub fn below(&mut self, n: u64) -> u64 {
+        self.next() % n.max(1)
+    }
+}
+
+fn on_edge(s: &Setup, e: &Equilibrium, tol: f64) -> bool {
+    e.margin.abs() < MARGIN_BAND * tol.max(1e-9 * s.force)
+        || e.curvature < CURVATURE_BAND * s.force * s.length
+        || (e.tilt.to_degrees() - s.tilt_max.to_degrees()).abs() < TILT_BAND_DEG
+}
+
+/// Compares `fast` with `reference` on `cases` random (arrangement, point) pairs of `robot`:
+/// a random arrangement, then a point uniform in the workspace box.
+pub fn agreement(
+    robot: &Robot,
+    fast: &mut dyn TiltSolver,
+    reference: &mut dyn TiltSolver,
+    cases: u64,
+    seed: u64,
+    tol: f64,
+) -> Result<Agreement, EquilibriumError> {
+    let mut rng = Rng::new(seed);
+    let total = robot.arrangements().count();
+    let g = &robot.workspace.grid;
+    let mut a = Agreement::default();
+    let mut setup: Option<Setup> = None;
+    for case in 0..cases {
+        // A new arrangement every 16 cases.
+        if case % 16 == 0 || setup.is_none() {
+            let arr = robot
+                .arrangement(rng.below(total))
+                .map_err(EquilibriumError::Unsupported)?;
+            setup = Some(Setup::new(robot, &arr)?);
+        }
+        let s = setup.as_ref().expect("set above");
+        let p = Vector3::new(
+            g.min.x + rng.unit() * (g.max.x - g.min.x),
+            g.min.y + rng.unit() * (g.max.y - g.min.y),
+            g.min.z + rng.unit() * (g.max.z - g.min.z),
+        );
+        a.cases += 1;
+        let (f, r) = match (fast.solve(s, &p, tol), reference.solve(s, &p, tol)) {
+            (Ok(f), Ok(r)) => (f, r),
+            _ => {
+                a.errors += 1;
+                continue;
+            }
+        };
+        match (f, r) {
+            (None, None) => a.agree += 1,
+            (Some(f), Some(r)) => {
+                a.feasible += 1;
+                let d = f.tilt.to_degrees() - r.tilt.to_degrees();
+                if d.abs() <= TILT_BAND_DEG {
+                    a.agree += 1;
+                } else if on_edge(s, &f, tol) || on_edge(s, &r, tol) {
+                    a.boundary += 1;
+                } else if d < 0.0 {
+                    a.fast_lower += 1;
+                } else {
+                    a.disagree += 1;
+                }
+            }
+            (Some(e), None) | (None, Some(e)) => {
+                if on_edge(s, &e, tol) {
+                    a.boundary += 1;
+                } else if f.is_some() {
+                    // The fast solver's equilibrium is verified: the reference missed it.
+                    a.fast_lower += 1;
+                } else {
+                    a.disagree += 1;
+                }
+            }
+        }
+    }
+    Ok(a)
+}

@@ -1,0 +1,190 @@
+//! Equilibrium mode (docs/model.md §9) on hand-checked cases, stability, the screen's
+//! soundness and the fast solver's agreement with the reference.
+
+use cablespace_equilibrium::agreement::{Rng, agreement};
+use cablespace_equilibrium::{
+    FastSolver, ReferenceSolver, Screen, Setup, TiltSolver, examine, exp_so3,
+};
+use cablespace_model::Robot;
+use nalgebra::{Vector3, Vector6};
+
+const TOL: f64 = 1e-5;
+
+fn robot() -> Robot {
+    Robot::preset("ls2n-psw").unwrap()
+}
+
+/// W(R) t + w_g from the model crate's own columns (independent of `Pose`): the plate's
+/// equilibrium residual of strand tensions `t` at (p, φ), in N and N m.
+fn plate_residual(robot: &Robot, id: u64, p: &Vector3<f64>, phi: &Vector3<f64>, t: &[f64]) -> f64 {
+    let arr = robot.arrangement(id).unwrap();
+    let rot = exp_so3(phi) * robot.rotation;
+    let mut w = Vector6::zeros();
+    for (i, (&e, &a)) in arr.exits.iter().zip(&arr.anchors).enumerate() {
+        w += robot.cable_column_rotated(e, a, p, &rot).unwrap() * t[i];
+    }
+    let f = robot.gravity * robot.mass;
+    let m = (rot * robot.center_of_mass).cross(&f);
+    w += Vector6::new(f.x, f.y, f.z, m.x, m.y, m.z);
+    w.norm()
+}
+
+#[test]
+fn a_symmetric_pose_balances_level_and_stable() {
+    // Arrangement 1207608 is mirror-symmetric about x = 0 (singles R7/R15, mirrored exits):
+    // on that plane the level plate balances, with every strand in bounds, stably.
+    let r = robot();
+    let id = 1_207_608;
+    let s = Setup::new(&r, &r.arrangement(id).unwrap()).unwrap();
+    let p = Vector3::new(0.0, -0.875, 1.0);
+    let e = examine(&s, &p, &Vector3::zeros()).expect("the level pose balances");
+    assert!(e.residual < 1e-12, "residual {}", e.residual);
+    assert!(e.margin > 0.1 && e.curvature > 0.0, "{e:?}");
+    // Loops pull equally on both strands (m_e = 0), and the model's own equilibrium holds.
+    for i in 0..3 {
+        assert!((e.tensions[2 * i] - e.tensions[2 * i + 1]).abs() < 1e-9);
+    }
+    assert!(plate_residual(&r, id, &p, &Vector3::zeros(), &e.tensions[..8]) < 1e-9);
+    for solver in [
+        &mut FastSolver::new() as &mut dyn TiltSolver,
+        &mut ReferenceSolver::new(),
+    ] {
+        let found = solver.solve(&s, &p, TOL).unwrap().expect("feasible");
+        assert!(found.tilt < 1e-6, "{}: tilt {}", solver.name(), found.tilt);
+    }
+}
+
+#[test]
+fn an_off_centre_pose_must_tilt() {
+    let r = robot();
+    let id = 1_207_608;
+    let s = Setup::new(&r, &r.arrangement(id).unwrap()).unwrap();
+    let p = Vector3::new(0.4, -0.35, 1.2);
+    // Level, the plate does not balance here.
+    assert!(examine(&s, &p, &Vector3::zeros()).is_none());
+    let e = FastSolver::new()
+        .solve(&s, &p, TOL)
+        .unwrap()
+        .expect("balances tilted");
+    let deg = e.tilt.to_degrees();
+    assert!(deg > 1.0 && deg <= 10.0, "tilt {deg}°");
+    // Verified independently: plate equilibrium with the model's columns, bounds, stability.
+    let res = plate_residual(&r, id, &p, &e.phi, &e.tensions[..8]);
+    assert!(res < 1e-6 * r.tension_max, "residual {res} N");
+    for t in &e.tensions[..8] {
+        assert!(
+            *t >= r.tension_min - TOL && *t <= r.tension_max + TOL,
+            "{t}"
+        );
+    }
+    assert!(e.curvature > 0.0);
+    // Strand differences are zero (no external moment): the wrist is in equilibrium.
+    for i in 0..3 {
+        assert!((e.tensions[2 * i] - e.tensions[2 * i + 1]).abs() < 1e-9);
+    }
+}
+
+#[test]
+fn a_balanced_but_unstable_pose_is_rejected() {
+    // At (0, −0.35, 0) the level plate balances with tensions in bounds but the potential
+    // falls along the free motion: it must not be reported at zero tilt.
+    let r = robot();
+    let s = Setup::new(&r, &r.arrangement(1_207_608).unwrap()).unwrap();
+    let p = Vector3::new(0.0, -0.35, 0.0);
+    let level = examine(&s, &p, &Vector3::zeros()).expect("the level pose balances");
+    assert!(level.margin > 0.0, "in bounds");
+    assert!(level.curvature < 0.0, "unstable: {}", level.curvature);
+    let fast = FastSolver::new().solve(&s, &p, TOL).unwrap();
+    let reference = ReferenceSolver::new().solve(&s, &p, TOL).unwrap();
+    for e in [fast, reference].into_iter().flatten() {
+        assert!(e.tilt > 1e-3, "reported the unstable level pose");
+        assert!(e.curvature > 0.0);
+    }
+}
+
+#[test]
+fn external_moment_fixes_the_strand_differences() {
+    // d = −(r_o/r_d) A⁻ᵀ m_e¹: with m_e ≠ 0 every reported equilibrium has the sphere in
+    // equilibrium, W_SW t + m_e = 0.
+    let r = robot()
+        .with_overrides(&["wrist.external_moment=[0.02, -0.01, 0.03]".parse().unwrap()])
+        .unwrap();
+    let id = 1_207_608;
+    let arr = r.arrangement(id).unwrap();
+    let s = Setup::new(&r, &arr).unwrap();
+    let mut fast = FastSolver::new();
+    let mut found = 0;
+    for i in 0..r.workspace.grid.len() {
+        let p = r.workspace.grid.point(i);
+        if let Some(e) = fast.solve(&s, &p, TOL).unwrap() {
+            found += 1;
+            let rot = exp_so3(&e.phi) * r.rotation;
+            let map = rot * r.wrist.moment_map();
+            let mut m = rot * r.wrist.external_moment;
+            for l in 0..3 {
+                m += map.column(l)
+                    * (r.wrist.drum_radius * (e.tensions[2 * l] - e.tensions[2 * l + 1]));
+            }
+            assert!(m.norm() < 1e-9, "sphere moment {m:?}");
+            assert!(plate_residual(&r, id, &p, &e.phi, &e.tensions[..8]) < 1e-6 * r.tension_max);
+        }
+        if found >= 5 {
+            break;
+        }
+    }
+    assert!(found >= 1, "no feasible point to check");
+}
+
+#[test]
+fn the_screen_never_rejects_a_point_the_reference_finds() {
+    let r = robot();
+    let mut rng = Rng::new(7);
+    let total = r.arrangements().count();
+    let mut reference = ReferenceSolver::new();
+    let (mut rejected, mut feasible) = (0, 0);
+    for _ in 0..12 {
+        let arr = r.arrangement(rng.below(total)).unwrap();
+        let s = Setup::new(&r, &arr).unwrap();
+        let mut screen = Screen::new();
+        for i in (0..r.workspace.grid.len()).step_by(29) {
+            let p = r.workspace.grid.point(i);
+            let rej = screen.rejects(&s, &p, TOL);
+            let found = reference.solve(&s, &p, TOL).unwrap();
+            feasible += found.is_some() as u32;
+            rejected += rej as u32;
+            assert!(
+                !(rej && found.is_some()),
+                "screened out a feasible point: {} at {p:?}",
+                arr.id
+            );
+        }
+    }
+    println!("screen: {rejected} rejected, reference feasible {feasible}");
+    assert!(rejected > 0 && feasible > 0, "the test exercised nothing");
+}
+
+#[test]
+fn fast_agrees_with_the_reference() {
+    let r = robot();
+    let a = agreement(
+        &r,
+        &mut FastSolver::new(),
+        &mut ReferenceSolver::new(),
+        300,
+        11,
+        TOL,
+    )
+    .unwrap();
+    println!("{a:?}");
+    assert!(a.passed(), "{a:?}");
+    assert_eq!(a.cases, 300);
+}
+
+#[test]
+fn too_few_effective_cables_are_refused() {
+    let r = robot()
+        .with_overrides(&["cables.singles=1".parse().unwrap()])
+        .unwrap();
+    let err = Setup::new(&r, &r.arrangement(0).unwrap()).unwrap_err();
+    assert!(err.to_string().contains("cables.singles"), "{err}");
+}
