@@ -1,6 +1,7 @@
 //! End-to-end tests of the `cablespace` binary and the engine behind it.
 
 mod cli;
+mod equilibrium;
 mod mcap;
 mod search;
 mod workspace;

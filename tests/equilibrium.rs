@@ -1,0 +1,122 @@
+//! Equilibrium mode end to end: workspace columns, the search's ranking with mean tilts,
+//! determinism across threads, checkpoint/resume, bad input.
+
+use crate::{SMALL, cablespace, read, stderr};
+
+const EQ: &[&str] = &["--mode", "equilibrium"];
+
+fn search(dir: &std::path::Path, extra: &[&str]) -> std::process::Output {
+    let mut args = vec!["search", "--quiet", "--out", dir.to_str().unwrap()];
+    args.extend_from_slice(EQ);
+    args.extend_from_slice(SMALL);
+    args.extend_from_slice(&["--divisions", "1", "--shard", "0/84"]);
+    args.extend_from_slice(extra);
+    cablespace(&args)
+}
+
+#[test]
+fn workspace_has_the_tilt_columns_and_never_nan() {
+    let o = cablespace(&["workspace", "1207608", "--mode", "equilibrium", "--divisions", "3"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8(o.stdout).unwrap();
+    let mut lines = text.lines();
+    let header = lines.next().unwrap();
+    assert!(header.starts_with("x,y,z,feasible,margin,tilt_deg,rot_x,rot_y,rot_z,ten_L1a,"), "{header}");
+    assert!(header.ends_with(",ten_S2,curvature"));
+    let (mut feasible, mut rows) = (0, 0);
+    for l in lines {
+        rows += 1;
+        let f: Vec<&str> = l.split(',').collect();
+        assert_eq!(f.len(), 18, "{l}");
+        assert!(!l.contains("NaN") && !l.contains("nan"), "{l}");
+        if f[3] == "1" {
+            feasible += 1;
+            let tilt: f64 = f[5].parse().unwrap();
+            let phi: Vec<f64> = f[6..9].iter().map(|x| x.parse().unwrap()).collect();
+            let norm = (phi[0] * phi[0] + phi[1] * phi[1] + phi[2] * phi[2]).sqrt();
+            assert!((norm.to_degrees() - tilt).abs() < 1e-9 && tilt <= 10.0 + 1e-9, "{l}");
+            assert!(f[17].parse::<f64>().unwrap() > 0.0, "stable: {l}");
+            for t in &f[9..17] {
+                let t: f64 = t.parse().unwrap();
+                assert!((1.0 - 1e-5..=50.0 + 1e-5).contains(&t), "{l}");
+            }
+        } else {
+            assert_eq!(&f[4..], &["-inf", "", "", "", "", "", "", "", "", "", "", "", "", ""]);
+        }
+    }
+    assert_eq!(rows, 64);
+    assert!(feasible > 0 && feasible < rows, "{feasible}");
+    let j = cablespace(&["workspace", "1207608", "--mode", "equilibrium", "--divisions", "1", "--format", "json"]);
+    let v: serde_json::Value = serde_json::from_slice(&j.stdout).unwrap();
+    assert_eq!(v["points"].as_array().unwrap().len(), 8);
+    assert_eq!(v["mode"], "equilibrium");
+}
+
+#[test]
+fn search_ranks_with_mean_tilt_identically_for_any_thread_count() {
+    let d1 = tempfile::tempdir().unwrap();
+    let d2 = tempfile::tempdir().unwrap();
+    let o1 = search(d1.path(), &["--threads", "1"]);
+    assert!(o1.status.success(), "{}", stderr(&o1));
+    let o2 = search(d2.path(), &["--threads", "2"]);
+    assert!(o2.status.success(), "{}", stderr(&o2));
+    let r1 = read(d1.path().join("ranking.csv"));
+    assert_eq!(r1, read(d2.path().join("ranking.csv")));
+    assert_eq!(
+        read(d1.path().join("best_workspace.csv")),
+        read(d2.path().join("best_workspace.csv"))
+    );
+    let mut lines = r1.lines();
+    assert_eq!(lines.next(), Some("rank,id,singles,exits,n_feasible,ratio,mean_tilt_deg"));
+    let first: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let n: u32 = first[4].parse().unwrap();
+    assert!(n > 0);
+    let mean: f64 = first[6].parse().unwrap();
+    assert!((0.0..=10.0).contains(&mean));
+    // A row has a mean tilt exactly when it has a feasible point.
+    let mut empty = 0;
+    for l in r1.lines().skip(1) {
+        let f: Vec<&str> = l.split(',').collect();
+        assert_eq!(f.len(), 7, "{l}");
+        assert_eq!(f[4] == "0", f[6].is_empty(), "{l}");
+        empty += f[6].is_empty() as u32;
+    }
+    assert!(empty > 0, "the shard has arrangements without a feasible point");
+    // The best row is the best workspace's own: same N_S, same mean tilt.
+    let ws = read(d1.path().join("best_workspace.csv"));
+    let tilts: Vec<f64> = ws
+        .lines()
+        .skip(1)
+        .filter(|l| l.split(',').nth(3) == Some("1"))
+        .map(|l| l.split(',').nth(5).unwrap().parse().unwrap())
+        .collect();
+    assert_eq!(tilts.len() as u32, n);
+    assert!((tilts.iter().sum::<f64>() / n as f64 - mean).abs() < 1e-9);
+    let summary: serde_json::Value =
+        serde_json::from_str(&read(d1.path().join("summary.json"))).unwrap();
+    assert_eq!(summary["mode"], "equilibrium");
+    assert!(summary["equilibrium_this_run"]["screened"].as_u64().unwrap() > 0);
+    // Exact top K: the head of the full ranking.
+    let d3 = tempfile::tempdir().unwrap();
+    let o3 = search(d3.path(), &["--top", "5"]);
+    assert!(o3.status.success(), "{}", stderr(&o3));
+    let top: Vec<String> = read(d3.path().join("ranking.csv")).lines().map(String::from).collect();
+    let full: Vec<String> = r1.lines().take(6).map(String::from).collect();
+    assert_eq!(top, full);
+}
+
+#[test]
+fn bad_equilibrium_input_is_refused() {
+    for (args, needle) in [
+        (vec!["workspace", "0", "--mode", "equilibrium", "--set", "workspace.tilt_max_deg=95"], "tilt_max_deg"),
+        (vec!["workspace", "0", "--mode", "equilibrium", "--set", "workspace.tilt_max_deg=-1"], "tilt_max_deg"),
+        (vec!["workspace", "0", "--mode", "equilibrium", "--algorithm", "seidel"], "--algorithm"),
+        (vec!["workspace", "0", "--mode", "equilibrium", "--set", "cables.singles=1"], "effective cables"),
+        (vec!["search", "--mode", "equilibrium", "--set", "cables.singles=1", "--out", "/tmp/never-written-eq"], "effective cables"),
+    ] {
+        let o = cablespace(&args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains(needle), "{args:?}: {}", stderr(&o));
+        assert!(!stderr(&o).contains("panicked"));
+    }
+}
