@@ -16,6 +16,8 @@
 //! - [`solver`]: [`ReferenceSolver`] and [`FastSolver`] behind [`TiltSolver`];
 //! - [`agreement`]: the fast solver against the reference, with the boundary band.
 #![deny(missing_docs)]
+// `!(x <= y)` is used on purpose: it is true for NaN, which must fail the checks.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod agreement;
 pub mod pose;

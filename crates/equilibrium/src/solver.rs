@@ -19,8 +19,6 @@ pub struct SolverStats {
     pub local: u64,
     /// Of the screened points, those proved infeasible by the branch and bound over cells.
     pub cells: u64,
-    /// Points settled by SQP from the cells the branch and bound left.
-    pub cell_local: u64,
     /// Points that needed the global scan.
     pub scanned: u64,
     /// Evaluations of the pose (columns, M, w′).
@@ -34,7 +32,6 @@ impl std::ops::AddAssign for SolverStats {
         self.points += o.points;
         self.screened += o.screened;
         self.cells += o.cells;
-        self.cell_local += o.cell_local;
         self.local += o.local;
         self.scanned += o.scanned;
         self.evals += o.evals;
@@ -49,7 +46,6 @@ impl std::ops::Sub for SolverStats {
             points: self.points - o.points,
             screened: self.screened - o.screened,
             cells: self.cells - o.cells,
-            cell_local: self.cell_local - o.cell_local,
             local: self.local - o.local,
             scanned: self.scanned - o.scanned,
             evals: self.evals - o.evals,
@@ -136,8 +132,8 @@ impl TiltSolver for ReferenceSolver {
 
 /// The fast solver: the sound screen of the whole tilt ball, SQP from the level
 /// orientation, then a branch and bound over cells of the ball (every cell screened; a
-/// point whose cells are all rejected is proved infeasible) with SQP from each cell left,
-/// and only when that settles nothing, the coarse global scan polished by SQP.
+/// point whose cells are all rejected is proved infeasible), and only when that proves
+/// nothing, the coarse global scan polished by SQP.
 pub struct FastSolver {
     screen: Screen,
     dirs: Vec<Vector3<f64>>,
@@ -208,29 +204,7 @@ impl TiltSolver for FastSolver {
             self.stats.evals += evals;
             return Ok(None);
         }
-        let mut best: Option<Equilibrium> = None;
-        if proved {
-            // SQP from each live cell, nearest first, while a cell may still beat the best.
-            live.sort_by(|a, b| (a.0.norm() - a.1).total_cmp(&(b.0.norm() - b.1)));
-            for &(c, h) in &live {
-                let lower = (c.norm() - h * 3f64.sqrt()).max(0.0);
-                if best.is_some_and(|b| b.tilt <= lower) {
-                    break;
-                }
-                if let Local::Converged(e) = sqp::solve(s, p, &c, &mut evals)
-                    && e.counts(s, tol)
-                    && best.is_none_or(|b| e.tilt < b.tilt)
-                {
-                    best = Some(e);
-                }
-            }
-        }
         self.live = live;
-        if best.is_some() {
-            self.stats.cell_local += 1;
-            self.stats.evals += evals;
-            return Ok(best);
-        }
         self.stats.scanned += 1;
         let mut rays = Rays::new(s, p, tol);
         let found = scan(&mut rays, &self.dirs, &COARSE_SCAN, s.tilt_max);
