@@ -8,6 +8,7 @@ mod bench;
 mod bench_tilt;
 mod commands;
 mod mcap_out;
+mod trajectory_cmd;
 
 use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
@@ -172,6 +173,11 @@ enum Command {
     /// Benchmarks and agreement checks of the feasibility algorithms.
     #[command(subcommand)]
     Bench(bench::BenchCommand),
+    /// Drive arrangement ID along a trajectory: per sample the commanded position, the
+    /// wheel angles, the winch lengths computed for a level plate, and the pose the plate
+    /// settles to under those commands (its tilt is the parasitic inclination), with the
+    /// tensions and the stability there. Summary on stderr.
+    Trajectory(trajectory_cmd::TrajectoryArgs),
 }
 
 /// Runs the CLI on the process arguments; returns the exit code.
@@ -218,5 +224,6 @@ fn dispatch(cli: Cli) -> CmdResult {
         Command::Search(args) => commands::search(&args),
         Command::Merge { out, dirs } => commands::merge(&out, &dirs),
         Command::Bench(b) => bench::run(b),
+        Command::Trajectory(t) => trajectory_cmd::run(&t),
     }
 }

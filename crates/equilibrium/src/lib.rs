@@ -28,7 +28,7 @@ pub mod solver;
 pub mod sqp;
 pub mod verify;
 
-pub use pose::{Pose, exp_so3, log_so3};
+pub use pose::{Pose, exp_so3, log_so3, orthonormalize};
 pub use screen::Screen;
 pub use setup::Setup;
 pub use solver::{

@@ -31,8 +31,35 @@ pub fn exp_so3(phi: &Vector3<f64>) -> Matrix3<f64> {
 
 /// The rotation vector of R (|φ| ≤ π), the inverse of [`exp_so3`].
 pub fn log_so3(r: &Matrix3<f64>) -> Vector3<f64> {
-    let rot = nalgebra::Rotation3::from_matrix_unchecked(*r);
+    // sin θ · axis from the skew part, cos θ from the trace: atan2 stays finite for a
+    // matrix a rounding away from orthonormal (acos of the trace alone would not).
+    let v = Vector3::new(
+        r[(2, 1)] - r[(1, 2)],
+        r[(0, 2)] - r[(2, 0)],
+        r[(1, 0)] - r[(0, 1)],
+    ) * 0.5;
+    let sin = v.norm();
+    let cos = 0.5 * (r.trace() - 1.0);
+    if sin > 1e-9 || cos > 0.0 {
+        let angle = sin.atan2(cos);
+        return if sin > 0.0 {
+            v * (angle / sin)
+        } else {
+            Vector3::zeros()
+        };
+    }
+    // Near θ = π: the axis from the symmetric part.
+    let rot = nalgebra::Rotation3::from_matrix(r);
     rot.scaled_axis()
+}
+
+/// The rotation nearest to `r` by Gram–Schmidt on its columns (for products of many small
+/// rotations, which drift from orthonormal by rounding).
+pub fn orthonormalize(r: &Matrix3<f64>) -> Matrix3<f64> {
+    let x = r.column(0).normalize();
+    let y = (r.column(1) - x * x.dot(&r.column(1))).normalize();
+    let z = x.cross(&y);
+    Matrix3::from_columns(&[x, y, z])
 }
 
 /// The plate at one pose.
@@ -60,9 +87,17 @@ impl Pose {
     /// The pose of `s` at position `p` and rotation vector `phi`; `None` when a cable has
     /// zero length there (docs/model.md §3) or the numbers are not finite.
     pub fn new(s: &Setup, p: &Vector3<f64>, phi: &Vector3<f64>) -> Option<Pose> {
-        let rot = exp_so3(phi) * s.r0;
+        Pose::build(s, p, exp_so3(phi) * s.r0, *phi)
+    }
+
+    /// The pose of `s` at position `p` and orientation `rot` (φ = log(R R0ᵀ)).
+    pub fn at(s: &Setup, p: &Vector3<f64>, rot: &Matrix3<f64>) -> Option<Pose> {
+        Pose::build(s, p, *rot, log_so3(&(rot * s.r0.transpose())))
+    }
+
+    fn build(s: &Setup, p: &Vector3<f64>, rot: Matrix3<f64>, phi: Vector3<f64>) -> Option<Pose> {
         let mut pose = Pose {
-            phi: *phi,
+            phi,
             rot,
             r: [Vector3::zeros(); MAX_CABLES],
             u: [Vector3::zeros(); MAX_CABLES],
@@ -100,6 +135,28 @@ impl Pose {
         }
         pose.w = w;
         Some(pose)
+    }
+
+    /// The effective lengths L_k (m): ℓ_a + ℓ_b for a loop, ℓ for a single.
+    pub fn effective_lengths(&self, s: &Setup) -> [f64; MAX_CABLES] {
+        let mut l = [0.0; MAX_CABLES];
+        for i in 0..s.n_loops {
+            l[i] = self.len[2 * i] + self.len[2 * i + 1];
+        }
+        for k in s.n_loops..s.n_eff {
+            l[k] = self.len[2 * s.n_loops + (k - s.n_loops)];
+        }
+        l
+    }
+
+    /// The potential U = −m g·(p + R c) + Σ_i (d_i/2)(ℓ_ia − ℓ_ib) (J), of which an
+    /// equilibrium with the effective lengths locked is a critical point.
+    pub fn potential(&self, s: &Setup, p: &Vector3<f64>) -> f64 {
+        let mut u = -s.weight.dot(&(p + self.rc));
+        for i in 0..s.n_loops {
+            u += s.diff[i] / 2.0 * (self.len[2 * i] - self.len[2 * i + 1]);
+        }
+        u
     }
 
     /// g = det[M | w′] (scaled): zero exactly where w′ lies in the range of M (an

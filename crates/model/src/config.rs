@@ -319,6 +319,12 @@ impl ConfigText {
 
     /// Deserialises the raw config; errors name the key path and the line.
     pub fn raw(&self) -> Result<RawConfig, ConfigError> {
+        self.parse()
+    }
+
+    /// Deserialises the text as any strict serde type (e.g. a trajectory file); errors name
+    /// the key path and the line.
+    pub fn parse<T: serde::de::DeserializeOwned>(&self) -> Result<T, ConfigError> {
         let de = toml::Deserializer::parse(&self.text).map_err(|e| self.toml_error(&e, ""))?;
         serde_path_to_error::deserialize(de).map_err(|e| {
             let path = e.path().to_string();

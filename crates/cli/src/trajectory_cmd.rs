@@ -1,0 +1,171 @@
+//! `cablespace trajectory`: commands and settled poses along a trajectory.
+
+use crate::commands::{load_robot, parse_id};
+use crate::{CmdResult, ConfigArgs, Failure};
+use cablespace_output::atomic::write_atomic;
+use cablespace_output::csv::push_f64;
+use cablespace_trajectory::{Status, Trajectory};
+use clap::Args;
+use std::io::Write;
+use std::path::PathBuf;
+
+/// `cablespace trajectory ID (--file F | --builtin NAME) …`.
+#[derive(Debug, Args)]
+pub struct TrajectoryArgs {
+    /// Arrangement id.
+    id: String,
+    #[command(flatten)]
+    config: ConfigArgs,
+    /// A trajectory file (TOML: `start`, then `[[segment]]` tables with `duration`, `to`,
+    /// optional `sphere_axis` and `sphere_angle_deg`).
+    #[arg(
+        long,
+        value_name = "FILE",
+        conflicts_with = "builtin",
+        required_unless_present = "builtin"
+    )]
+    file: Option<PathBuf>,
+    /// A built-in trajectory: paper-t1, paper-t2 or paper-t3.
+    #[arg(long, value_name = "NAME")]
+    builtin: Option<String>,
+    /// Samples per second.
+    #[arg(long, value_name = "HZ", default_value_t = 100.0)]
+    rate: f64,
+    /// Output format: csv or json.
+    #[arg(long, default_value = "csv", value_parser = ["csv", "json"])]
+    format: String,
+    /// Write to FILE (atomically) instead of stdout.
+    #[arg(long, short = 'o', value_name = "FILE")]
+    out: Option<PathBuf>,
+}
+
+pub fn run(a: &TrajectoryArgs) -> CmdResult {
+    let robot = load_robot(&a.config)?;
+    let id = parse_id(&robot, &a.id)?;
+    if !(a.rate.is_finite() && a.rate > 0.0 && a.rate <= 1e5) {
+        return Err(Failure::input(format!(
+            "--rate: must be a number of samples per second in (0, 100000], got {}",
+            a.rate
+        )));
+    }
+    let traj = match (&a.file, &a.builtin) {
+        (Some(path), _) => {
+            let text = std::fs::read_to_string(path).map_err(|e| {
+                Failure::input(format!("--file {}: cannot read: {e}", path.display()))
+            })?;
+            Trajectory::from_toml(&text, &robot)
+                .map_err(|e| Failure::input(e.with_origin(path.display().to_string())))?
+        }
+        (None, Some(name)) => Trajectory::builtin(name, &robot).map_err(Failure::input)?,
+        (None, None) => return Err(Failure::input("--file or --builtin is required")),
+    };
+    let arr = robot.arrangement(id).map_err(Failure::input)?;
+    let rows = cablespace_trajectory::run(&robot, &arr, &traj, a.rate)
+        .map_err(|e| Failure::input(e.to_string()))?;
+    let names = robot.cable_names();
+    let n = names.len();
+    let text = if a.format == "json" {
+        let v: Vec<_> = rows
+            .iter()
+            .map(|r| {
+                let st = &r.settled;
+                serde_json::json!({
+                    "t": r.t, "x": r.position.x, "y": r.position.y, "z": r.position.z,
+                    "psi": r.psi, "lengths": &r.lengths[..n],
+                    "settled": {"x": st.p.x, "y": st.p.y, "z": st.p.z,
+                        "rot": [st.phi.x, st.phi.y, st.phi.z], "tilt_deg": st.phi.norm().to_degrees(),
+                        "tensions": &st.tensions[..n], "stable": st.curvature > 0.0 && st.status != Status::Unstable,
+                        "curvature": st.curvature},
+                    "status": st.status.as_str(),
+                })
+            })
+            .collect();
+        serde_json::to_string_pretty(&serde_json::json!({
+            "id": id, "trajectory": traj.name, "rate": a.rate, "cables": names, "samples": v,
+        }))
+        .expect("json")
+            + "\n"
+    } else {
+        let mut s = String::with_capacity(rows.len() * 400);
+        s.push_str("t,x,y,z,psi1,psi2,psi3");
+        for c in &names {
+            s.push_str(",len_");
+            s.push_str(c);
+        }
+        s.push_str(",x_s,y_s,z_s,rot_x,rot_y,rot_z,tilt_deg");
+        for c in &names {
+            s.push_str(",ten_");
+            s.push_str(c);
+        }
+        s.push_str(",stable,status,curvature\n");
+        let nan = || Failure::runtime("NaN in a trajectory row");
+        for r in &rows {
+            let st = &r.settled;
+            let mut fields: Vec<f64> = vec![r.t, r.position.x, r.position.y, r.position.z];
+            fields.extend_from_slice(&r.psi);
+            fields.extend_from_slice(&r.lengths[..n]);
+            fields.extend_from_slice(&[st.p.x, st.p.y, st.p.z, st.phi.x, st.phi.y, st.phi.z]);
+            fields.push(st.phi.norm().to_degrees());
+            fields.extend_from_slice(&st.tensions[..n]);
+            for (k, f) in fields.iter().enumerate() {
+                if k > 0 {
+                    s.push(',');
+                }
+                push_f64(&mut s, *f).map_err(|_| nan())?;
+            }
+            let stable = st.status != Status::Unstable && st.status != Status::Lost;
+            s.push_str(if stable { ",1," } else { ",0," });
+            s.push_str(st.status.as_str());
+            s.push(',');
+            push_f64(
+                &mut s,
+                if st.curvature.is_finite() {
+                    st.curvature
+                } else {
+                    0.0
+                },
+            )
+            .map_err(|_| nan())?;
+            s.push('\n');
+        }
+        s
+    };
+    match &a.out {
+        Some(path) => write_atomic(path, text.as_bytes())
+            .map_err(|e| Failure::input(format!("--out: {e}")))?,
+        None => {
+            let mut so = std::io::stdout().lock();
+            if let Err(e) = so.write_all(text.as_bytes())
+                && e.kind() != std::io::ErrorKind::BrokenPipe
+            {
+                return Err(Failure::runtime(format!("stdout: {e}")));
+            }
+        }
+    }
+    let tilts: Vec<f64> = rows
+        .iter()
+        .map(|r| r.settled.phi.norm().to_degrees())
+        .collect();
+    let max = tilts.iter().copied().fold(0.0, f64::max);
+    let rms = (tilts.iter().map(|t| t * t).sum::<f64>() / tilts.len().max(1) as f64).sqrt();
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for r in &rows {
+        for t in &r.settled.tensions[..n] {
+            lo = lo.min(*t);
+            hi = hi.max(*t);
+        }
+    }
+    let count = |st: Status| rows.iter().filter(|r| r.settled.status == st).count();
+    eprintln!(
+        "arrangement {id}, trajectory {} ({:.1} s, {} samples at {} Hz): tilt max {max:.2}°, RMS {rms:.2}°; tensions {lo:.2}…{hi:.2} N; samples slack {}, over {}, unstable {}, lost {}",
+        traj.name,
+        traj.duration(),
+        rows.len(),
+        a.rate,
+        count(Status::Slack),
+        count(Status::Over),
+        count(Status::Unstable),
+        count(Status::Lost),
+    );
+    Ok(())
+}

@@ -1,0 +1,202 @@
+//! Trajectories (docs/model.md §10): inverse kinematics, settled poses, continuity, files.
+
+use cablespace_equilibrium::{Setup, exp_so3, pose::Pose};
+use cablespace_model::Robot;
+use cablespace_trajectory::{Settler, Status, Trajectory, run, winch_lengths};
+use nalgebra::{Vector3, Vector6};
+
+fn robot() -> Robot {
+    Robot::preset("ls2n-psw").unwrap()
+}
+
+const ID: u64 = 1_207_608;
+
+#[test]
+fn loop_sums_match_the_commanded_pose_and_sphere_turns_change_only_differences() {
+    let r = robot();
+    let arr = r.arrangement(ID).unwrap();
+    let s = Setup::new(&r, &arr).unwrap();
+    let rows = run(
+        &r,
+        &arr,
+        &Trajectory::builtin("paper-t1", &r).unwrap(),
+        20.0,
+    )
+    .unwrap();
+    let p = rows[0].position;
+    let pose = Pose::at(&s, &p, &s.r0).unwrap();
+    let mut moved = false;
+    for row in &rows {
+        assert_eq!(row.position, p, "T1 keeps the plate fixed");
+        for i in 0..3 {
+            let sum = row.lengths[2 * i] + row.lengths[2 * i + 1];
+            assert!((sum - pose.len[2 * i] - pose.len[2 * i + 1]).abs() < 1e-12);
+            // λ_b − λ_a = ℓ_b − ℓ_a + 2 r_d ψ.
+            let diff = row.lengths[2 * i + 1] - row.lengths[2 * i];
+            let want =
+                pose.len[2 * i + 1] - pose.len[2 * i] + 2.0 * r.wrist.drum_radius * row.psi[i];
+            assert!((diff - want).abs() < 1e-12);
+            moved |= row.psi[i].abs() > 0.1;
+        }
+        for k in 6..8 {
+            assert!(
+                (row.lengths[k] - pose.len[k]).abs() < 1e-12,
+                "singles unchanged"
+            );
+        }
+    }
+    assert!(moved, "the sphere turned the wheels");
+    // A full turn about x0: ψ = A x α / r_o with α = 2π at the end of the first segment.
+    let end1 = rows.iter().find(|row| (row.t - 10.0).abs() < 1e-9).unwrap();
+    let want = r.wrist.a() * Vector3::x() * (2.0 * std::f64::consts::PI / r.wrist.omniwheel_radius);
+    for i in 0..3 {
+        assert!((end1.psi[i] - want[i]).abs() < 1e-9);
+    }
+}
+
+#[test]
+fn settled_poses_meet_the_commands_and_balance() {
+    let r = robot();
+    let arr = r.arrangement(ID).unwrap();
+    let s = Setup::new(&r, &arr).unwrap();
+    for name in ["paper-t1", "paper-t2", "paper-t3"] {
+        let rows = run(&r, &arr, &Trajectory::builtin(name, &r).unwrap(), 10.0).unwrap();
+        for row in &rows {
+            let st = &row.settled;
+            assert_ne!(st.status, Status::Lost, "{name} t = {}", row.t);
+            let pose = Pose::at(&s, &st.p, &st.rot).unwrap();
+            let target = Pose::at(&s, &row.position, &s.r0)
+                .unwrap()
+                .effective_lengths(&s);
+            let have = pose.effective_lengths(&s);
+            for k in 0..5 {
+                assert!(
+                    (have[k] - target[k]).abs() < 1e-9,
+                    "{name} t = {}: L{k}",
+                    row.t
+                );
+            }
+            assert!(
+                st.residual < 1e-9,
+                "{name} t = {}: residual {}",
+                row.t,
+                st.residual
+            );
+            // The plate's equilibrium with the model's own columns.
+            let mut w = Vector6::zeros();
+            for (i, (&e, &a)) in arr.exits.iter().zip(&arr.anchors).enumerate() {
+                w += r.cable_column_rotated(e, a, &st.p, &st.rot).unwrap() * st.tensions[i];
+            }
+            let f = r.gravity * r.mass;
+            let m = (st.rot * r.center_of_mass).cross(&f);
+            w += Vector6::new(f.x, f.y, f.z, m.x, m.y, m.z);
+            assert!(w.norm() < 1e-7, "{name} t = {}: {w:?}", row.t);
+            assert!(st.curvature > 0.0, "a rest pose is stable");
+            if st.status == Status::Ok {
+                for t in &st.tensions[..8] {
+                    assert!(*t >= r.tension_min && *t <= r.tension_max);
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn stable_level_pose_stays_level_and_unstable_one_falls_to_its_rest_pose() {
+    let r = robot();
+    let arr = r.arrangement(ID).unwrap();
+    let s = Setup::new(&r, &arr).unwrap();
+    // T1 at (0, −0.875, 1): the level orientation is a stable equilibrium.
+    let rows = run(
+        &r,
+        &arr,
+        &Trajectory::builtin("paper-t1", &r).unwrap(),
+        10.0,
+    )
+    .unwrap();
+    for row in &rows {
+        assert!(row.settled.phi.norm() < 1e-9, "t = {}", row.t);
+        assert_eq!(row.settled.status, Status::Ok);
+    }
+    // At (0, 0, 1.6) the level pose balances but is unstable: the plate comes to rest about
+    // 65° away, at a stable pose of lower potential.
+    let p = Vector3::new(0.0, 0.0, 1.6);
+    let level = Pose::at(&s, &p, &s.r0).unwrap();
+    let st = Settler::new(&s, level.effective_lengths(&s))
+        .settle(&p, &s.r0)
+        .unwrap();
+    let tilt = st.phi.norm().to_degrees();
+    assert!((tilt - 65.0).abs() < 2.0, "rest tilt {tilt}°");
+    assert!(st.curvature > 0.0 && st.status == Status::Ok);
+    let rest = Pose::at(&s, &st.p, &st.rot).unwrap();
+    assert!(rest.potential(&s, &st.p) < level.potential(&s, &p));
+    assert!((exp_so3(&st.phi) * s.r0 - st.rot).norm() < 1e-9);
+}
+
+#[test]
+fn settled_pose_moves_continuously_where_the_branch_is_smooth() {
+    let r = robot();
+    let arr = r.arrangement(ID).unwrap();
+    let rows = run(
+        &r,
+        &arr,
+        &Trajectory::builtin("paper-t3", &r).unwrap(),
+        100.0,
+    )
+    .unwrap();
+    for w in rows.windows(2) {
+        let dp = (w[1].settled.p - w[0].settled.p).norm();
+        let dc = (w[1].position - w[0].position).norm();
+        let dphi = (w[1].settled.phi - w[0].settled.phi).norm();
+        // 0.8 m in 10 s: at most ~1.5 mm per sample at the quintic's peak speed.
+        assert!(
+            dp <= 3.0 * dc + 1e-6 && dphi < 0.01,
+            "t = {}: {dp} m, {dphi} rad",
+            w[1].t
+        );
+    }
+}
+
+#[test]
+fn trajectory_files_are_validated() {
+    let r = robot();
+    let ok = "start = [0.0, 0.0, 1.0]\n[[segment]]\nduration = 2.0\nto = [0.1, 0.0, 1.0]\n";
+    let t = Trajectory::from_toml(ok, &r).unwrap();
+    assert_eq!(t.duration(), 2.0);
+    let (q, dq) = cablespace_trajectory::file::quintic(1.0);
+    assert!((q - 1.0).abs() < 1e-15 && dq.abs() < 1e-15);
+    for (text, key) in [
+        (
+            "start = [0.0, 0.0, 1.0]\nspeed = 3\n[[segment]]\nduration = 2.0\nto = [0.1, 0.0, 1.0]\n",
+            "speed",
+        ),
+        (
+            "start = [0.0, 0.0, 1.0]\n[[segment]]\nduration = 0.0\nto = [0.1, 0.0, 1.0]\n",
+            "segment[0].duration",
+        ),
+        (
+            "start = [0.0, 0.0, 1.0]\n[[segment]]\nduration = 1.0\nto = [9.0, 0.0, 1.0]\n",
+            "segment[0].to",
+        ),
+        (
+            "start = [0.0, 0.0, 1.0]\n[[segment]]\nduration = 1.0\nto = [0.0, 0.0, 1.0]\nsphere_angle_deg = 90.0\n",
+            "segment[0].sphere_axis",
+        ),
+        (
+            "start = [0.0, 0.0, 1.0]\n[[segment]]\nduration = 1.0\nto = [0.0, 0.0, 1.0]\nsphere_axis = [0.0, 0.0, 0.0]\nsphere_angle_deg = 90.0\n",
+            "segment[0].sphere_axis",
+        ),
+        (
+            "start = [0.0, 0.0, nan]\n[[segment]]\nduration = 1.0\nto = [0.0, 0.0, 1.0]\n",
+            "start",
+        ),
+    ] {
+        let e = Trajectory::from_toml(text, &r).unwrap_err();
+        assert!(e.to_string().contains(key), "{key}: {e}");
+    }
+    assert!(Trajectory::builtin("paper-t9", &r).is_err());
+    // A winch length is λ = ℓ − r_d ψ with no added constant.
+    let s = Setup::new(&r, &r.arrangement(ID).unwrap()).unwrap();
+    let (l, pose) = winch_lengths(&r, &s, &Vector3::new(0.0, 0.0, 1.0), &[0.0; 3]).unwrap();
+    assert_eq!(&l[..8], &pose.len[..8]);
+}
