@@ -159,6 +159,17 @@ class Robot:
     def problem(self, id: int, point: npt.ArrayLike, mode: Optional[str] = None) -> dict[str, Any]:
         """Keyword arguments of ``feasible`` for arrangement ``id`` at ``point``."""
 
+    def trajectory(
+        self,
+        id: int,
+        *,
+        builtin: Optional[str] = None,
+        file: Optional[Union[str, PathLike[str]]] = None,
+        rate: float = 100.0,
+    ) -> TrajectoryResult:
+        """Commands and settled poses of arrangement ``id`` along a built-in or file
+        trajectory, sampled at ``rate`` Hz."""
+
     def search(
         self,
         top: Optional[int] = None,
@@ -199,6 +210,60 @@ class Arrangement:
         """(cable, anchor, exit) triples."""
 
     def __len__(self) -> int: ...
+
+@final
+class TrajectoryResult:
+    """A trajectory sampled at a rate: commands and settled poses (docs/model.md §10)."""
+
+    @property
+    def t(self) -> npt.NDArray[np.float64]:
+        """(N,) sample times (s)."""
+
+    @property
+    def position(self) -> npt.NDArray[np.float64]:
+        """(N, 3) commanded plate positions (F0)."""
+
+    @property
+    def psi(self) -> npt.NDArray[np.float64]:
+        """(N, 3) wheel angles (rad)."""
+
+    @property
+    def lengths(self) -> npt.NDArray[np.float64]:
+        """(N, n_c) commanded winch-side lengths (m)."""
+
+    @property
+    def settled_position(self) -> npt.NDArray[np.float64]:
+        """(N, 3) settled plate positions."""
+
+    @property
+    def rotation(self) -> npt.NDArray[np.float64]:
+        """(N, 3) rotation vectors φ of R R0ᵀ at the settled poses (rad)."""
+
+    @property
+    def tilt(self) -> npt.NDArray[np.float64]:
+        """(N,) tilt θ (degrees)."""
+
+    @property
+    def tensions(self) -> npt.NDArray[np.float64]:
+        """(N, n_c) strand tensions (N)."""
+
+    @property
+    def stable(self) -> npt.NDArray[np.bool_]:
+        """(N,) whether each settled pose is stable."""
+
+    @property
+    def status(self) -> list[str]:
+        """Per sample: "ok", "slack", "over", "unstable" or "lost"."""
+
+    @property
+    def cables(self) -> list[str]: ...
+    @property
+    def name(self) -> str: ...
+    @property
+    def id(self) -> int: ...
+    def __len__(self) -> int: ...
+    def to_pandas(self) -> Any:
+        """One row per sample with the CLI's columns (needs pandas)."""
 
 @final
 class Workspace:

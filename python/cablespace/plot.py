@@ -9,7 +9,8 @@ notebook by leaving it as the cell's value.
 - :func:`arrangement` — the top plate with its anchor candidates and each cable's anchor →
   exit (the paper's Fig. 6a);
 - :func:`ranking_histogram` — the distribution of the workspace ratio R_S over a search;
-- :func:`tilt` — equilibrium mode: the grid coloured by the least admissible tilt θ*.
+- :func:`tilt` — equilibrium mode: the grid coloured by the least admissible tilt θ*;
+- :func:`trajectory` — the settled tilt and the tensions against time (the paper's Fig. 12).
 
 Install matplotlib with ``pip install "cablespace[plot]"`` (or ``pip install matplotlib``).
 """
@@ -23,10 +24,10 @@ import numpy as np
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
-    from ._core import Robot, SearchResult, Workspace
+    from ._core import Robot, SearchResult, TrajectoryResult, Workspace
     from ._core import _Divisions
 
-__all__ = ["workspace", "arrangement", "ranking_histogram", "tilt"]
+__all__ = ["workspace", "arrangement", "ranking_histogram", "tilt", "trajectory"]
 
 
 def _figure(**kwargs: Any) -> Figure:
@@ -263,3 +264,31 @@ def _cable_colors(n: int) -> list[Any]:
 
     cmap = colormaps["tab10"]
     return [cmap(i % 10) for i in range(n)]
+
+
+def trajectory(result: TrajectoryResult, *, title: Optional[str] = None) -> Figure:
+    """The tilt of the settled plate against time (the paper's Fig. 12) and the cable
+    tensions against time, for a :meth:`Robot.trajectory` result; samples whose status is
+    not ``"ok"`` are marked on the tilt curve."""
+    fig = _figure(figsize=(9.0, 6.0))
+    ax1: Any = fig.add_subplot(2, 1, 1)
+    ax2: Any = fig.add_subplot(2, 1, 2, sharex=ax1)
+    t = result.t
+    ax1.plot(t, result.tilt, color="tab:purple", linewidth=1.2, label="tilt θ")
+    bad = np.array([s != "ok" for s in result.status])
+    if bad.any():
+        ax1.scatter(t[bad], result.tilt[bad], s=6, c="tab:red", label="not ok (slack, over, unstable, lost)")
+    ax1.set_ylabel("tilt θ (deg)")
+    ax1.legend(loc="upper right", fontsize=8)
+    ax1.grid(True, linewidth=0.3)
+    colors = _cable_colors(len(result.cables))
+    for k, name in enumerate(result.cables):
+        ax2.plot(t, result.tensions[:, k], color=colors[k], linewidth=1.0, label=name)
+    ax2.set_xlabel("t (s)")
+    ax2.set_ylabel("tension (N)")
+    ax2.legend(loc="upper right", fontsize=7, ncol=4)
+    ax2.grid(True, linewidth=0.3)
+    ax1.set_title(
+        title or f"{result.name} on arrangement {result.id}: max tilt {result.tilt.max():.2f}°"
+    )
+    return fig

@@ -1,5 +1,7 @@
 """Equilibrium mode: the plate tilts until it balances (frictionless wrist)."""
 
+import os
+
 import numpy as np
 import pytest
 
@@ -53,3 +55,38 @@ def test_plot_tilt(robot: Robot) -> None:
     assert "θ*" in fig.axes[0].get_title() or "equilibrium" in fig.axes[0].get_title()
     with pytest.raises(ValueError, match="equilibrium"):
         plot.tilt(robot, 0, ws=robot.workspace(0, divisions=1))
+
+
+def test_trajectory_commands_and_settled_poses(robot: Robot) -> None:
+    res = robot.trajectory(1207608, builtin="paper-t1", rate=10.0)
+    n = len(res)
+    assert n == 301 and res.t.shape == (n,) and res.lengths.shape == (n, 8)
+    assert res.cables[0] == "L1a" and res.name == "paper-t1"
+    # The plate is fixed and the level pose stable there: no tilt, every sample ok.
+    assert np.allclose(res.tilt, 0.0, atol=1e-7) and res.stable.all()
+    assert set(res.status) == {"ok"}
+    # Loop circulation: the strand sums stay, the differences follow the wheels.
+    sums = res.lengths[:, 0] + res.lengths[:, 1]
+    np.testing.assert_allclose(sums, sums[0], atol=1e-12)
+    assert np.ptp(res.psi) > 1.0
+    with pytest.raises(ValueError, match="exactly one"):
+        robot.trajectory(0)
+    with pytest.raises(cablespace.ConfigError, match="unknown trajectory"):
+        robot.trajectory(0, builtin="paper-t9")
+    with pytest.raises(ValueError, match="rate"):
+        robot.trajectory(0, builtin="paper-t1", rate=0.0)
+
+
+def test_trajectory_from_a_file_and_its_plot(robot: Robot, tmp_path: "os.PathLike[str]") -> None:
+    import pathlib
+
+    f = pathlib.Path(tmp_path) / "t.toml"
+    f.write_text("start = [0.0, 0.0, 1.6]\n[[segment]]\nduration = 1.0\nto = [0.0, 0.0, 1.6]\n")
+    res = robot.trajectory(1207608, file=f, rate=5.0)
+    # At (0, 0, 1.6) the level pose is unstable: the plate rests about 65° away.
+    assert abs(res.tilt[0] - 65.0) < 2.0
+    pytest.importorskip("matplotlib")
+    from cablespace import plot
+
+    fig = plot.trajectory(res)
+    assert "max tilt" in fig.axes[0].get_title()

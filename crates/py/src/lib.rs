@@ -11,6 +11,7 @@ mod error;
 mod feasible;
 mod robot;
 mod search;
+mod trajectory;
 
 use pyo3::prelude::*;
 
@@ -22,6 +23,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<robot::PyArrangement>()?;
     m.add_class::<robot::PyWorkspace>()?;
     m.add_class::<search::PySearchResult>()?;
+    m.add_class::<trajectory::PyTrajectory>()?;
     m.add_class::<feasible::PyFeasibilityResult>()?;
     m.add_function(wrap_pyfunction!(feasible::feasible, m)?)?;
     m.add_function(wrap_pyfunction!(feasible::algorithms, m)?)?;

@@ -463,6 +463,23 @@ impl PyRobot {
         crate::search::search(py, args, progress.map(Bound::unbind))
     }
 
+    /// Drives arrangement ``id`` along a trajectory (docs/model.md §10): ``builtin`` (one of
+    /// ``"paper-t1"``, ``"paper-t2"``, ``"paper-t3"``) or ``file`` (a TOML trajectory),
+    /// sampled at ``rate`` Hz. Returns the commands (wheel angles, winch lengths for a level
+    /// plate) and the pose the plate settles to under them, its tilt, tensions and
+    /// stability. Runs with the GIL released.
+    #[pyo3(signature = (id, *, builtin = None, file = None, rate = 100.0))]
+    fn trajectory(
+        &self,
+        py: Python<'_>,
+        id: i64,
+        builtin: Option<&str>,
+        file: Option<std::path::PathBuf>,
+        rate: f64,
+    ) -> Result<crate::trajectory::PyTrajectory> {
+        crate::trajectory::trajectory(py, self, id, builtin, file, rate)
+    }
+
     fn __repr__(&self) -> String {
         let r = &self.robot;
         format!(
