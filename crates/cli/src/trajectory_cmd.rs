@@ -157,7 +157,7 @@ pub fn run(a: &TrajectoryArgs) -> CmdResult {
     }
     let count = |st: Status| rows.iter().filter(|r| r.settled.status == st).count();
     eprintln!(
-        "arrangement {id}, trajectory {} ({:.1} s, {} samples at {} Hz): tilt max {max:.2}°, RMS {rms:.2}°; tensions {lo:.2}…{hi:.2} N; samples slack {}, over {}, unstable {}, lost {}",
+        "arrangement {id}, trajectory {} ({:.1} s, {} samples at {} Hz): tilt max {max:.2}°, RMS {rms:.2}°; tensions {lo:.2}…{hi:.2} N; samples slack {}, over {}, unstable {}, lost {}, jumps {}",
         traj.name,
         traj.duration(),
         rows.len(),
@@ -166,6 +166,7 @@ pub fn run(a: &TrajectoryArgs) -> CmdResult {
         count(Status::Over),
         count(Status::Unstable),
         count(Status::Lost),
+        count(Status::Jump),
     );
     Ok(())
 }

@@ -95,6 +95,18 @@ pub fn run(
                 residual: f64::INFINITY,
                 status: Status::Lost,
             });
+        let mut settled = settled;
+        if let (Some(last), Some((pp, pr))) = (rows.last(), prev) {
+            let last: &Row = last;
+            // A rest pose that turns by more than 3° (or moves 10× the command) in one
+            // sample has left its branch.
+            let turn = cablespace_equilibrium::log_so3(&(settled.rot * pr.transpose())).norm();
+            let moved = (settled.p - pp).norm();
+            let cmd = (sample.position - last.position).norm();
+            if settled.status != Status::Lost && (turn > 0.05 || moved > 10.0 * cmd + 1e-3) {
+                settled.status = Status::Jump;
+            }
+        }
         if settled.status != Status::Lost {
             prev = Some((settled.p, settled.rot));
         }

@@ -30,6 +30,9 @@ pub enum Status {
     /// The branch was lost: the locked lengths could not be met, or a cable reached zero
     /// length on the way.
     Lost,
+    /// The plate snapped: its rest pose moved far more than the command in one sample
+    /// (the branch it followed ended, at a fold, and it fell to another).
+    Jump,
 }
 
 impl Status {
@@ -41,6 +44,7 @@ impl Status {
             Status::Over => "over",
             Status::Unstable => "unstable",
             Status::Lost => "lost",
+            Status::Jump => "jump",
         }
     }
 }
