@@ -16,12 +16,22 @@ fn search(dir: &std::path::Path, extra: &[&str]) -> std::process::Output {
 
 #[test]
 fn workspace_has_the_tilt_columns_and_never_nan() {
-    let o = cablespace(&["workspace", "1207608", "--mode", "equilibrium", "--divisions", "3"]);
+    let o = cablespace(&[
+        "workspace",
+        "1207608",
+        "--mode",
+        "equilibrium",
+        "--divisions",
+        "3",
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let text = String::from_utf8(o.stdout).unwrap();
     let mut lines = text.lines();
     let header = lines.next().unwrap();
-    assert!(header.starts_with("x,y,z,feasible,margin,tilt_deg,rot_x,rot_y,rot_z,ten_L1a,"), "{header}");
+    assert!(
+        header.starts_with("x,y,z,feasible,margin,tilt_deg,rot_x,rot_y,rot_z,ten_L1a,"),
+        "{header}"
+    );
     assert!(header.ends_with(",ten_S2,curvature"));
     let (mut feasible, mut rows) = (0, 0);
     for l in lines {
@@ -34,19 +44,34 @@ fn workspace_has_the_tilt_columns_and_never_nan() {
             let tilt: f64 = f[5].parse().unwrap();
             let phi: Vec<f64> = f[6..9].iter().map(|x| x.parse().unwrap()).collect();
             let norm = (phi[0] * phi[0] + phi[1] * phi[1] + phi[2] * phi[2]).sqrt();
-            assert!((norm.to_degrees() - tilt).abs() < 1e-9 && tilt <= 10.0 + 1e-9, "{l}");
+            assert!(
+                (norm.to_degrees() - tilt).abs() < 1e-9 && tilt <= 10.0 + 1e-9,
+                "{l}"
+            );
             assert!(f[17].parse::<f64>().unwrap() > 0.0, "stable: {l}");
             for t in &f[9..17] {
                 let t: f64 = t.parse().unwrap();
                 assert!((1.0 - 1e-5..=50.0 + 1e-5).contains(&t), "{l}");
             }
         } else {
-            assert_eq!(&f[4..], &["-inf", "", "", "", "", "", "", "", "", "", "", "", "", ""]);
+            assert_eq!(
+                &f[4..],
+                &["-inf", "", "", "", "", "", "", "", "", "", "", "", "", ""]
+            );
         }
     }
     assert_eq!(rows, 64);
     assert!(feasible > 0 && feasible < rows, "{feasible}");
-    let j = cablespace(&["workspace", "1207608", "--mode", "equilibrium", "--divisions", "1", "--format", "json"]);
+    let j = cablespace(&[
+        "workspace",
+        "1207608",
+        "--mode",
+        "equilibrium",
+        "--divisions",
+        "1",
+        "--format",
+        "json",
+    ]);
     let v: serde_json::Value = serde_json::from_slice(&j.stdout).unwrap();
     assert_eq!(v["points"].as_array().unwrap().len(), 8);
     assert_eq!(v["mode"], "equilibrium");
@@ -67,7 +92,10 @@ fn search_ranks_with_mean_tilt_identically_for_any_thread_count() {
         read(d2.path().join("best_workspace.csv"))
     );
     let mut lines = r1.lines();
-    assert_eq!(lines.next(), Some("rank,id,singles,exits,n_feasible,ratio,mean_tilt_deg"));
+    assert_eq!(
+        lines.next(),
+        Some("rank,id,singles,exits,n_feasible,ratio,mean_tilt_deg")
+    );
     let first: Vec<&str> = lines.next().unwrap().split(',').collect();
     let n: u32 = first[4].parse().unwrap();
     assert!(n > 0);
@@ -81,7 +109,10 @@ fn search_ranks_with_mean_tilt_identically_for_any_thread_count() {
         assert_eq!(f[4] == "0", f[6].is_empty(), "{l}");
         empty += f[6].is_empty() as u32;
     }
-    assert!(empty > 0, "the shard has arrangements without a feasible point");
+    assert!(
+        empty > 0,
+        "the shard has arrangements without a feasible point"
+    );
     // The best row is the best workspace's own: same N_S, same mean tilt.
     let ws = read(d1.path().join("best_workspace.csv"));
     let tilts: Vec<f64> = ws
@@ -95,12 +126,20 @@ fn search_ranks_with_mean_tilt_identically_for_any_thread_count() {
     let summary: serde_json::Value =
         serde_json::from_str(&read(d1.path().join("summary.json"))).unwrap();
     assert_eq!(summary["mode"], "equilibrium");
-    assert!(summary["equilibrium_this_run"]["screened"].as_u64().unwrap() > 0);
+    assert!(
+        summary["equilibrium_this_run"]["screened"]
+            .as_u64()
+            .unwrap()
+            > 0
+    );
     // Exact top K: the head of the full ranking.
     let d3 = tempfile::tempdir().unwrap();
     let o3 = search(d3.path(), &["--top", "5"]);
     assert!(o3.status.success(), "{}", stderr(&o3));
-    let top: Vec<String> = read(d3.path().join("ranking.csv")).lines().map(String::from).collect();
+    let top: Vec<String> = read(d3.path().join("ranking.csv"))
+        .lines()
+        .map(String::from)
+        .collect();
     let full: Vec<String> = r1.lines().take(6).map(String::from).collect();
     assert_eq!(top, full);
 }
@@ -108,15 +147,131 @@ fn search_ranks_with_mean_tilt_identically_for_any_thread_count() {
 #[test]
 fn bad_equilibrium_input_is_refused() {
     for (args, needle) in [
-        (vec!["workspace", "0", "--mode", "equilibrium", "--set", "workspace.tilt_max_deg=95"], "tilt_max_deg"),
-        (vec!["workspace", "0", "--mode", "equilibrium", "--set", "workspace.tilt_max_deg=-1"], "tilt_max_deg"),
-        (vec!["workspace", "0", "--mode", "equilibrium", "--algorithm", "seidel"], "--algorithm"),
-        (vec!["workspace", "0", "--mode", "equilibrium", "--set", "cables.singles=1"], "effective cables"),
-        (vec!["search", "--mode", "equilibrium", "--set", "cables.singles=1", "--out", "/tmp/never-written-eq"], "effective cables"),
+        (
+            vec![
+                "workspace",
+                "0",
+                "--mode",
+                "equilibrium",
+                "--set",
+                "workspace.tilt_max_deg=95",
+            ],
+            "tilt_max_deg",
+        ),
+        (
+            vec![
+                "workspace",
+                "0",
+                "--mode",
+                "equilibrium",
+                "--set",
+                "workspace.tilt_max_deg=-1",
+            ],
+            "tilt_max_deg",
+        ),
+        (
+            vec![
+                "workspace",
+                "0",
+                "--mode",
+                "equilibrium",
+                "--algorithm",
+                "seidel",
+            ],
+            "--algorithm",
+        ),
+        (
+            vec![
+                "workspace",
+                "0",
+                "--mode",
+                "equilibrium",
+                "--set",
+                "cables.singles=1",
+            ],
+            "effective cables",
+        ),
+        (
+            vec![
+                "search",
+                "--mode",
+                "equilibrium",
+                "--set",
+                "cables.singles=1",
+                "--out",
+                "/tmp/never-written-eq",
+            ],
+            "effective cables",
+        ),
     ] {
         let o = cablespace(&args);
         assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
         assert!(stderr(&o).contains(needle), "{args:?}: {}", stderr(&o));
         assert!(!stderr(&o).contains("panicked"));
+    }
+}
+
+#[test]
+fn trajectory_columns_summary_mcap_and_bad_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("t.csv");
+    let mcap = dir.path().join("t.mcap");
+    let o = cablespace(&[
+        "trajectory",
+        "1207608",
+        "--builtin",
+        "paper-t3",
+        "--rate",
+        "20",
+        "--out",
+        csv.to_str().unwrap(),
+        "--mcap",
+        mcap.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("tilt max"), "{}", stderr(&o));
+    let text = read(&csv);
+    let mut lines = text.lines();
+    let header = lines.next().unwrap();
+    assert!(header.starts_with(
+        "t,x,y,z,psi1,psi2,psi3,len_L1a,len_L1b,len_L2a,len_L2b,len_L3a,len_L3b,len_S1,len_S2,x_s,y_s,z_s,rot_x,rot_y,rot_z,tilt_deg,ten_L1a,"
+    ), "{header}");
+    assert!(header.contains(",ten_S2,stable,status"));
+    let rows: Vec<&str> = lines.collect();
+    assert_eq!(rows.len(), 401);
+    assert!(rows[0].starts_with("0,0,-0.35,0.8,0,0,0,"), "{}", rows[0]);
+    assert!(rows.iter().all(|l| !l.contains("NaN")));
+    let bytes = std::fs::read(&mcap).unwrap();
+    let topics: std::collections::BTreeSet<String> = mcap::MessageStream::new(&bytes)
+        .unwrap()
+        .map(|m| m.unwrap().channel.topic.clone())
+        .collect();
+    for t in ["/tf", "/scene/cables", "/workspace", "/tilt"] {
+        assert!(topics.contains(t), "{topics:?}");
+    }
+    let bad = dir.path().join("bad.toml");
+    std::fs::write(
+        &bad,
+        "start = [0.0, 0.0, 1.0]\n[[segment]]\nduration = -1.0\nto = [0.0, 0.0, 1.0]\n",
+    )
+    .unwrap();
+    for (args, needle) in [
+        (
+            vec!["trajectory", "0", "--file", bad.to_str().unwrap()],
+            "segment[0].duration",
+        ),
+        (
+            vec!["trajectory", "0", "--builtin", "paper-t9"],
+            "unknown trajectory",
+        ),
+        (
+            vec!["trajectory", "0", "--builtin", "paper-t1", "--rate", "0"],
+            "--rate",
+        ),
+        (vec!["trajectory", "0"], "--file"),
+    ] {
+        let o = cablespace(&args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains(needle), "{args:?}: {}", stderr(&o));
     }
 }

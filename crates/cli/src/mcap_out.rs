@@ -130,3 +130,96 @@ pub fn write_search_scenes(
     w.finish()
         .map_err(|e| Failure::runtime(format!("--mcap: {e}")))
 }
+
+/// `trajectory --mcap`: the settled plate and its cables over time (a scene every sample,
+/// at most 10 per second of trajectory), the commanded path as a point cloud (at most 200
+/// points along it, coloured by the settled tilt on `/workspace`'s scale), and the tilt, status and
+/// tensions of every sample on `/tilt` (plottable in Foxglove's Plot panel).
+pub fn write_trajectory(
+    path: &Path,
+    robot: &Robot,
+    arr: &Arrangement,
+    rows: &[cablespace_trajectory::Row],
+    name: &str,
+) -> Result<(), Failure> {
+    let mut w = SceneWriter::create(path).map_err(|e| Failure::input(format!("--mcap: {e}")))?;
+    let err = |e| Failure::runtime(format!("--mcap: {e}"));
+    let names = robot.cable_names();
+    // At most 200 path points: every scene carries them.
+    let every = rows.len().div_ceil(200).max(1);
+    let grid: Vec<GridPoint> = rows
+        .iter()
+        .step_by(every)
+        .map(|r| GridPoint {
+            position: r.position.into(),
+            feasible: true,
+            margin: r.settled.phi.norm().to_degrees(),
+        })
+        .collect();
+    let mut last_scene = f64::NEG_INFINITY;
+    for r in rows {
+        let t_ns = (r.t * 1e9).round() as u64;
+        let st = &r.settled;
+        let tilt = st.phi.norm().to_degrees();
+        w.write_json(
+            "/tilt",
+            &serde_json::json!({
+                "t": r.t, "tilt_deg": tilt, "status": st.status.as_str(),
+                "rot": [st.phi.x, st.phi.y, st.phi.z],
+                "tensions": names.iter().zip(&st.tensions).map(|(n, t)| (n.clone(), serde_json::json!(*t))).collect::<serde_json::Map<_, _>>(),
+            }),
+            t_ns,
+        )
+        .map_err(err)?;
+        if r.t - last_scene < 0.1 - 1e-12 && !std::ptr::eq(r, rows.last().expect("rows")) {
+            continue;
+        }
+        last_scene = r.t;
+        let q = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(st.rot));
+        let scene = Scene {
+            frame_min: robot.frame_min.into(),
+            frame_max: robot.frame_max.into(),
+            exits: robot
+                .exits
+                .iter()
+                .map(|e| (e.name.clone(), e.position.into()))
+                .collect(),
+            plate_position: st.p.into(),
+            plate_orientation: [q.i, q.j, q.k, q.w],
+            anchors: robot
+                .anchors
+                .iter()
+                .enumerate()
+                .map(|(k, a)| Anchor {
+                    name: a.name.clone(),
+                    position_f1: a.position.into(),
+                    role: match a.role {
+                        Role::Single => "single".into(),
+                        Role::Loop => "loop".into(),
+                    },
+                    used: arr.anchors.contains(&k),
+                })
+                .collect(),
+            cables: names
+                .iter()
+                .zip(arr.anchors.iter().zip(&arr.exits))
+                .map(|(n, (&a, &e))| Cable {
+                    name: n.clone(),
+                    exit_name: robot.exits[e].name.clone(),
+                    anchor_name: robot.anchors[a].name.clone(),
+                    exit_world: robot.exits[e].position.into(),
+                    anchor_world: (st.p + st.rot * robot.anchors[a].position).into(),
+                })
+                .collect(),
+            grid: grid.clone(),
+            label: format!(
+                "{name} · id {} · t {:.2} s · tilt {tilt:.2}° · {}",
+                arr.id,
+                r.t,
+                st.status.as_str()
+            ),
+        };
+        w.write_scene(&scene, t_ns).map_err(err)?;
+    }
+    w.finish().map_err(err)
+}

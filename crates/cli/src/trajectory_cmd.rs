@@ -37,6 +37,10 @@ pub struct TrajectoryArgs {
     /// Write to FILE (atomically) instead of stdout.
     #[arg(long, short = 'o', value_name = "FILE")]
     out: Option<PathBuf>,
+    /// Also write the trajectory as a Foxglove time series (MCAP): the settled plate and
+    /// its cables over time, the commanded path, the tilt on `/tilt`.
+    #[arg(long, value_name = "FILE")]
+    mcap: Option<PathBuf>,
 }
 
 pub fn run(a: &TrajectoryArgs) -> CmdResult {
@@ -141,6 +145,9 @@ pub fn run(a: &TrajectoryArgs) -> CmdResult {
                 return Err(Failure::runtime(format!("stdout: {e}")));
             }
         }
+    }
+    if let Some(path) = &a.mcap {
+        crate::mcap_out::write_trajectory(path, &robot, &arr, &rows, &traj.name)?;
     }
     let tilts: Vec<f64> = rows
         .iter()
