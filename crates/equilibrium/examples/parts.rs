@@ -12,7 +12,7 @@ fn main() {
     let (mut n, mut n_sqp, mut n_cells) = (0, 0, 0);
     let mut screen = Screen::new();
     let mut fast = FastSolver::new();
-    let mut live = Vec::new();
+
     for _ in 0..8 {
         let arr = robot.arrangement(rng.below(total)).unwrap();
         let s = Setup::new(&robot, &arr).unwrap();
@@ -34,7 +34,7 @@ fn main() {
                 t_sqp += t0.elapsed().as_secs_f64();
                 n_sqp += 1;
                 let t0 = Instant::now();
-                screen.live_cells(&s, &p, 1e-5, 2, 400, &mut live);
+                screen.rejects_cells(&s, &p, 1e-5, 2, 400);
                 t_cells += t0.elapsed().as_secs_f64();
                 n_cells += 1;
             }

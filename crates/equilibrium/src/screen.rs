@@ -32,6 +32,7 @@ pub struct Screen {
     pub cells: u64,
     /// LPs solved.
     pub lps: u64,
+    stack: Vec<(Vector3<f64>, f64, usize)>,
 }
 
 impl std::fmt::Debug for Screen {
@@ -59,6 +60,7 @@ impl Screen {
             rejected: 0,
             cells: 0,
             lps: 0,
+            stack: Vec::with_capacity(64),
         }
     }
 
@@ -199,33 +201,32 @@ impl Screen {
 
     /// Branch and bound over the tilt ball: the cubes of a 3×3×3 grid over
     /// [−θ_max, θ_max]³ (those that meet the ball), each screened about its centre with
-    /// its circumradius, the ones not rejected split in 8, down to `depth` splits. Returns
-    /// the cubes no screen rejected, as (centre, half side), in `live` — every admissible
-    /// orientation within θ_max lies in one of them — or `false` when more than `budget`
-    /// LPs would be needed (nothing is proved then).
-    pub fn live_cells(
+    /// its circumradius, the ones not rejected split in 8, down to `depth` splits. `true`
+    /// when every cube is rejected: then no admissible orientation lies within θ_max. It
+    /// stops at the first cube of the last level that is not rejected, or after `budget`
+    /// LPs, and then proves nothing (`false`).
+    pub fn rejects_cells(
         &mut self,
         s: &Setup,
         p: &Vector3<f64>,
         tol: f64,
         depth: usize,
         budget: usize,
-        live: &mut Vec<(Vector3<f64>, f64)>,
     ) -> bool {
-        live.clear();
         let theta = s.tilt_max * (1.0 + 1e-9);
         let h0 = theta / 3.0;
-        let mut stack: Vec<(Vector3<f64>, f64, usize)> = Vec::with_capacity(64);
-        for k in (0..27).rev() {
+        self.stack.clear();
+        // Popped centre cube first: the likeliest to hold an equilibrium.
+        for k in (0..27).filter(|&k| k != 13).chain([13]) {
             let c = Vector3::new(
                 (k % 3) as f64 - 1.0,
                 ((k / 3) % 3) as f64 - 1.0,
                 (k / 9) as f64 - 1.0,
             ) * (2.0 * h0);
-            stack.push((c, h0, 0));
+            self.stack.push((c, h0, 0));
         }
         let mut lps = 0;
-        while let Some((c, h, d)) = stack.pop() {
+        while let Some((c, h, d)) = self.stack.pop() {
             // The cube's nearest point to the origin: skip cubes outside the ball.
             let near = c.map(|x| (x.abs() - h).max(0.0)).norm();
             if near > theta {
@@ -240,17 +241,22 @@ impl Screen {
                 continue;
             }
             if d == depth {
-                live.push((c, h));
-            } else {
-                let q = h / 2.0;
-                for k in 0..8 {
-                    let o = Vector3::new(
-                        if k & 1 == 0 { -q } else { q },
-                        if k & 2 == 0 { -q } else { q },
-                        if k & 4 == 0 { -q } else { q },
-                    );
-                    stack.push((c + o, q, d + 1));
-                }
+                return false;
+            }
+            let q = h / 2.0;
+            // Children nearest the origin popped first.
+            let mut kids = [(Vector3::zeros(), 0.0f64); 8];
+            for (k, kid) in kids.iter_mut().enumerate() {
+                let o = Vector3::new(
+                    if k & 1 == 0 { -q } else { q },
+                    if k & 2 == 0 { -q } else { q },
+                    if k & 4 == 0 { -q } else { q },
+                );
+                *kid = (c + o, (c + o).norm());
+            }
+            kids.sort_by(|a, b| b.1.total_cmp(&a.1));
+            for (kc, _) in kids {
+                self.stack.push((kc, q, d + 1));
             }
         }
         true

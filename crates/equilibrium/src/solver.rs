@@ -137,7 +137,6 @@ impl TiltSolver for ReferenceSolver {
 pub struct FastSolver {
     screen: Screen,
     dirs: Vec<Vector3<f64>>,
-    live: Vec<(Vector3<f64>, f64)>,
     stats: SolverStats,
 }
 
@@ -152,7 +151,6 @@ impl FastSolver {
         FastSolver {
             screen: Screen::new(),
             dirs: fibonacci_sphere(COARSE_SCAN.directions),
-            live: Vec::new(),
             stats: SolverStats::default(),
         }
     }
@@ -192,19 +190,16 @@ impl TiltSolver for FastSolver {
             self.stats.evals += evals;
             return Ok(Some(e));
         }
-        // Branch and bound: the cells no screen rejects hold every admissible orientation.
-        let mut live = std::mem::take(&mut self.live);
-        let proved = self
+        // Branch and bound: every cell of the tilt ball rejected proves the point infeasible.
+        if self
             .screen
-            .live_cells(s, p, tol, CELL_DEPTH, CELL_BUDGET, &mut live);
-        if proved && live.is_empty() {
-            self.live = live;
+            .rejects_cells(s, p, tol, CELL_DEPTH, CELL_BUDGET)
+        {
             self.stats.screened += 1;
             self.stats.cells += 1;
             self.stats.evals += evals;
             return Ok(None);
         }
-        self.live = live;
         self.stats.scanned += 1;
         let mut rays = Rays::new(s, p, tol);
         let found = scan(&mut rays, &self.dirs, &COARSE_SCAN, s.tilt_max);
