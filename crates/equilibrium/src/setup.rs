@@ -49,10 +49,10 @@ pub struct Setup {
 }
 
 impl Setup {
-    /// The setup of arrangement `arr` of `robot`. Equilibrium mode needs n_eff ≥ 5 (at
-    /// least two single cables with the three loops): with fewer effective cables the
-    /// plate balances only on curves or isolated orientations, which this solver does not
-    /// search.
+    /// The setup of arrangement `arr` of `robot`. Equilibrium mode needs n_eff = 5 (two
+    /// single cables with the three loops): with fewer effective cables the plate balances
+    /// only on curves or isolated orientations, with more on a region of orientations;
+    /// neither is searched (an error naming `cables.singles`).
     pub fn new(robot: &Robot, arr: &Arrangement) -> Result<Setup, EquilibriumError> {
         let n = robot.cable_count();
         let n_loops = robot.loops.len();
@@ -64,10 +64,12 @@ impl Setup {
                 robot.singles
             )));
         }
-        if n > MAX_CABLES || n_eff > 6 {
+        if n > MAX_CABLES || n_eff > 5 {
             return Err(EquilibriumError::Unsupported(format!(
-                "equilibrium mode supports 5 or 6 effective cables (3 loops + 2 or 3 singles); \
-                 this robot has {n_eff} (`cables.singles` = {})",
+                "equilibrium mode supports exactly 5 effective cables (3 loops + 2 singles: the \
+                 plate balances on a surface of orientations); this robot has {n_eff} \
+                 (`cables.singles` = {}); with more, the admissible orientations form a region, \
+                 which is not searched yet",
                 robot.singles
             )));
         }
