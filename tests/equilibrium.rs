@@ -275,3 +275,78 @@ fn trajectory_columns_summary_mcap_and_bad_input() {
         assert!(stderr(&o).contains(needle), "{args:?}: {}", stderr(&o));
     }
 }
+
+#[test]
+fn trajectory_level_distributions() {
+    for method in ["max-margin", "min-norm"] {
+        let o = cablespace(&[
+            "trajectory",
+            "1207608",
+            "--builtin",
+            "paper-t3",
+            "--rate",
+            "5",
+            "--level",
+            "--mode",
+            "hybrid",
+            "--distribution",
+            method,
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let text = String::from_utf8(o.stdout).unwrap();
+        let mut lines = text.lines();
+        let header = lines.next().unwrap();
+        assert!(header.ends_with(",ten_S1,ten_S2,status"), "{header}");
+        let rows: Vec<&str> = lines.collect();
+        assert_eq!(rows.len(), 101);
+        for l in &rows {
+            let f: Vec<&str> = l.split(',').collect();
+            assert_eq!(f.last(), Some(&"ok"), "{l}");
+            for t in &f[15..23] {
+                let t: f64 = t.parse().unwrap();
+                assert!((1.0 - 1e-5..=50.0 + 1e-5).contains(&t), "{l}");
+            }
+        }
+    }
+    // With no friction in the wrist (μ = 0) a level plate balances almost nowhere.
+    let o = cablespace(&[
+        "trajectory",
+        "1207608",
+        "--builtin",
+        "paper-t2",
+        "--rate",
+        "2",
+        "--level",
+        "--mode",
+        "hybrid",
+        "--set",
+        "wrist.moment_tolerance=0.0",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8(o.stdout).unwrap();
+    assert!(
+        text.lines()
+            .skip(1)
+            .any(|l| l.ends_with(",,,,,,,,,infeasible") || l.ends_with(",infeasible"))
+    );
+    let o = cablespace(&[
+        "trajectory",
+        "0",
+        "--builtin",
+        "paper-t1",
+        "--level",
+        "--mode",
+        "equilibrium",
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let o = cablespace(&[
+        "trajectory",
+        "0",
+        "--builtin",
+        "paper-t1",
+        "--level",
+        "--distribution",
+        "nope",
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+}

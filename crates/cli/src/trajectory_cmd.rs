@@ -41,6 +41,24 @@ pub struct TrajectoryArgs {
     /// its cables over time, the commanded path, the tilt on `/tilt`.
     #[arg(long, value_name = "FILE")]
     mcap: Option<PathBuf>,
+    /// Hold the plate at R0 (`platform` or `hybrid` statics, see --mode) and report a
+    /// tension vector per sample instead of a settled pose: columns
+    /// t,x,y,z,psi1..3,len_<cable>…,ten_<cable>…,status (`ok`, or `infeasible` with empty
+    /// tensions where no tension vector within bounds exists).
+    #[arg(long)]
+    level: bool,
+    /// With --level: `platform` or `hybrid` (default: the config's workspace.mode).
+    #[arg(long, value_name = "MODE", requires = "level")]
+    mode: Option<String>,
+    /// With --level: `max-margin` (the margin LP's tensions, default) or `min-norm` (the
+    /// least 2-norm tensions within bounds, a QP).
+    #[arg(
+        long,
+        value_name = "METHOD",
+        default_value = "max-margin",
+        requires = "level"
+    )]
+    distribution: String,
 }
 
 pub fn run(a: &TrajectoryArgs) -> CmdResult {
@@ -64,6 +82,9 @@ pub fn run(a: &TrajectoryArgs) -> CmdResult {
         (None, None) => return Err(Failure::input("--file or --builtin is required")),
     };
     let arr = robot.arrangement(id).map_err(Failure::input)?;
+    if a.level {
+        return level(a, &robot, &arr, &traj);
+    }
     let rows = cablespace_trajectory::run(&robot, &arr, &traj, a.rate)
         .map_err(|e| Failure::input(e.to_string()))?;
     let names = robot.cable_names();
@@ -174,6 +195,128 @@ pub fn run(a: &TrajectoryArgs) -> CmdResult {
         count(Status::Unstable),
         count(Status::Lost),
         count(Status::Jump),
+    );
+    Ok(())
+}
+
+/// `trajectory --level`: the plate held at R0, a tension distribution per sample.
+fn level(
+    a: &TrajectoryArgs,
+    robot: &cablespace_model::Robot,
+    arr: &cablespace_model::Arrangement,
+    traj: &Trajectory,
+) -> CmdResult {
+    use cablespace_model::Mode;
+    use cablespace_trajectory::distribution::{Method, distribute};
+    let mode = match &a.mode {
+        Some(m) => m
+            .parse::<Mode>()
+            .map_err(|e| Failure::input(format!("--mode: {e}")))?,
+        None => robot.workspace.mode,
+    };
+    if mode == Mode::Equilibrium {
+        return Err(Failure::input(
+            "--mode: --level holds the plate at R0, in `platform` or `hybrid` mode (equilibrium mode is the settled pose without --level)",
+        ));
+    }
+    let method: Method = a
+        .distribution
+        .parse()
+        .map_err(|e| Failure::input(format!("--distribution: {e}")))?;
+    let names = robot.cable_names();
+    let n = names.len();
+    let eval = cablespace_search::Evaluator::new(
+        robot,
+        mode,
+        &robot.workspace.grid,
+        cablespace_feasibility::DEFAULT_TOL,
+    );
+    let setup = cablespace_equilibrium::Setup::new(robot, arr).ok();
+    let duration = traj.duration();
+    let count = (duration * a.rate).floor() as usize;
+    let mut times: Vec<f64> = (0..=count).map(|k| k as f64 / a.rate).collect();
+    if duration - times[count] > 1e-9 {
+        times.push(duration);
+    }
+    let mut s = String::with_capacity(times.len() * 300);
+    s.push_str("t,x,y,z,psi1,psi2,psi3");
+    for c in &names {
+        s.push_str(",len_");
+        s.push_str(c);
+    }
+    for c in &names {
+        s.push_str(",ten_");
+        s.push_str(c);
+    }
+    s.push_str(",status\n");
+    let (mut infeasible, mut lo, mut hi) = (0usize, f64::INFINITY, f64::NEG_INFINITY);
+    let nan = || Failure::runtime("NaN in a trajectory row");
+    for &t in &times {
+        let sample = traj.sample(t);
+        let psi = cablespace_trajectory::wheel_angles(robot, &sample.turns);
+        let lengths = match &setup {
+            Some(st) => cablespace_trajectory::winch_lengths(robot, st, &sample.position, &psi)
+                .map(|(l, _)| l),
+            None => None,
+        };
+        let mut problem = *eval.template();
+        let found = if eval.fill_at(&mut problem, arr, &sample.position) {
+            distribute(&problem, method).map_err(|e| Failure::runtime(format!("t = {t} s: {e}")))?
+        } else {
+            None
+        };
+        let mut fields = vec![t, sample.position.x, sample.position.y, sample.position.z];
+        fields.extend_from_slice(&psi);
+        for (k, f) in fields.iter().enumerate() {
+            if k > 0 {
+                s.push(',');
+            }
+            push_f64(&mut s, *f).map_err(|_| nan())?;
+        }
+        for k in 0..n {
+            s.push(',');
+            if let Some(l) = &lengths {
+                push_f64(&mut s, l[k]).map_err(|_| nan())?;
+            }
+        }
+        match found {
+            Some(ten) => {
+                for k in 0..n {
+                    s.push(',');
+                    push_f64(&mut s, ten[k]).map_err(|_| nan())?;
+                    lo = lo.min(ten[k]);
+                    hi = hi.max(ten[k]);
+                }
+                s.push_str(",ok\n");
+            }
+            None => {
+                infeasible += 1;
+                for _ in 0..n {
+                    s.push(',');
+                }
+                s.push_str(",infeasible\n");
+            }
+        }
+    }
+    match &a.out {
+        Some(path) => {
+            write_atomic(path, s.as_bytes()).map_err(|e| Failure::input(format!("--out: {e}")))?
+        }
+        None => {
+            let mut so = std::io::stdout().lock();
+            if let Err(e) = so.write_all(s.as_bytes())
+                && e.kind() != std::io::ErrorKind::BrokenPipe
+            {
+                return Err(Failure::runtime(format!("stdout: {e}")));
+            }
+        }
+    }
+    eprintln!(
+        "arrangement {}, trajectory {} held level ({mode} mode, {} tensions), {} samples: {infeasible} without a tension vector within bounds; tensions {lo:.2}…{hi:.2} N",
+        arr.id,
+        traj.name,
+        a.distribution,
+        times.len(),
     );
     Ok(())
 }

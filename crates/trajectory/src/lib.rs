@@ -6,10 +6,12 @@
 //! - [`file`]: trajectory files (TOML), built-ins after the paper's §6, fifth-order segments;
 //! - [`settle`]: the rest pose under locked effective lengths (descent of the potential
 //!   along the free motion, bisection of its stationary point, stability);
-//! - [`run`]: a trajectory sampled at a rate, commands and settled poses.
+//! - [`run`]: a trajectory sampled at a rate, commands and settled poses;
+//! - [`distribution`]: tensions with the plate held level (max-margin LP, min-norm QP).
 #![deny(missing_docs)]
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+pub mod distribution;
 pub mod file;
 pub mod run;
 pub mod settle;
