@@ -686,18 +686,8 @@ pub fn merge(out: &Path, dirs: &[PathBuf]) -> Result<serde_json::Value, FilesErr
         .as_str()
         .unwrap_or("")
         .to_string();
-    let mut seen: Vec<Option<usize>> = Vec::new();
-    let mut count_n = 0u32;
-    for (i, (d, s)) in dirs.iter().zip(&summaries).enumerate() {
-        if s["run"]["hash"].as_str() != Some(hash.as_str()) {
-            return Err(FilesError::Dir {
-                path: d.clone(),
-                reason: format!(
-                    "a shard of another search (run hash differs from {})",
-                    dirs[0].display()
-                ),
-            });
-        }
+    let mut parts: Vec<(&str, Shard)> = Vec::new();
+    for (d, s) in dirs.iter().zip(&summaries) {
         let shard: Shard = s["run"]["shard"]
             .as_str()
             .and_then(|t| t.parse().ok())
@@ -705,36 +695,40 @@ pub fn merge(out: &Path, dirs: &[PathBuf]) -> Result<serde_json::Value, FilesErr
                 path: d.join(SUMMARY),
                 reason: "no shard".into(),
             })?;
-        if seen.is_empty() {
-            count_n = shard.count;
-            seen = vec![None; shard.count as usize];
-        }
-        if shard.count != count_n {
-            return Err(FilesError::Dir {
-                path: d.clone(),
-                reason: format!("shard {shard} does not belong to a split in {count_n}"),
-            });
-        }
-        if let Some(prev) = seen[shard.index as usize] {
-            return Err(FilesError::Dir {
-                path: d.clone(),
-                reason: format!("shard {shard} given twice (also {})", dirs[prev].display()),
-            });
-        }
-        seen[shard.index as usize] = Some(i);
+        let run = s["run"]["hash"]
+            .as_str()
+            .ok_or_else(|| FilesError::Corrupt {
+                path: d.join(SUMMARY),
+                reason: "no run hash".into(),
+            })?;
+        parts.push((run, shard));
     }
-    let missing: Vec<String> = seen
-        .iter()
-        .enumerate()
-        .filter(|(_, s)| s.is_none())
-        .map(|(i, _)| format!("{i}/{count_n}"))
-        .collect();
-    if !missing.is_empty() {
-        return Err(FilesError::Dir {
-            path: out.to_path_buf(),
-            reason: format!("missing shards: {}", missing.join(", ")),
-        });
-    }
+    crate::merge::check_split(&parts).map_err(|e| {
+        use crate::merge::MergeError as M;
+        let dir = |path: &Path, reason: String| FilesError::Dir {
+            path: path.to_path_buf(),
+            reason,
+        };
+        match e {
+            M::Empty => dir(out, "merge needs at least one shard directory".into()),
+            M::OtherRun { part } => dir(
+                &dirs[part],
+                format!(
+                    "a shard of another search (run hash differs from {})",
+                    dirs[0].display()
+                ),
+            ),
+            M::OtherSplit { part, shard, count } => dir(
+                &dirs[part],
+                format!("shard {shard} does not belong to a split in {count}"),
+            ),
+            M::Twice { part, first, shard } => dir(
+                &dirs[part],
+                format!("shard {shard} given twice (also {})", dirs[first].display()),
+            ),
+            e @ M::Missing { .. } => dir(out, e.to_string()),
+        }
+    })?;
     // Rows as (N_S, id, shard, the line after its rank): the shards' texts stay as read,
     // so merging full rankings costs little more memory than the files themselves.
     let texts: Vec<String> = dirs
@@ -775,11 +769,8 @@ pub fn merge(out: &Path, dirs: &[PathBuf]) -> Result<serde_json::Value, FilesErr
             ));
         }
     }
-    rows.sort_unstable_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
     let top = summaries[0]["top"].as_u64().map(|k| k as usize);
-    if let Some(k) = top {
-        rows.truncate(k);
-    }
+    let rows = crate::merge::merge_rows(rows, |r| (r.0, r.1), top);
     std::fs::create_dir_all(out).map_err(|e| FilesError::Dir {
         path: out.to_path_buf(),
         reason: format!("cannot create: {e}"),

@@ -6,6 +6,7 @@
 pub mod block;
 pub mod eval;
 pub mod files;
+pub mod merge;
 pub mod search;
 pub mod tilt;
 pub mod workspace;

@@ -636,10 +636,5 @@ pub fn run(
 /// The ranking of a complete state: (id, N_S) sorted by N_S descending, then id ascending;
 /// the first K with `top`.
 pub fn ranking(state: &SearchState, top: Option<usize>) -> Vec<(u64, u32)> {
-    let mut rows: Vec<(u64, u32)> = state.evaluated().collect();
-    rows.sort_unstable_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
-    if let Some(k) = top {
-        rows.truncate(k);
-    }
-    rows
+    crate::merge::merge_rows(state.evaluated().collect(), |r| (r.1, r.0), top)
 }
