@@ -8,7 +8,8 @@ The engine is Rust (``cablespace._core``); this package re-exports it::
     res = robot.search(top=10, single_candidates=["R1", "R6", "R11"])
     res.to_pandas()                              # needs pandas
 
-Plots (matplotlib, optional) are in :mod:`cablespace.plot`.
+Plots (matplotlib, optional) are in :mod:`cablespace.plot`; the search on a Dask or Ray
+cluster is :func:`cablespace.distributed.search`.
 """
 
 from ._core import (
@@ -20,7 +21,9 @@ from ._core import (
     ConfigError,
     FeasibilityResult,
     Robot,
+    SearchPlan,
     SearchResult,
+    ShardResult,
     TrajectoryResult,
     Workspace,
     __version__,
@@ -38,7 +41,9 @@ __all__ = [
     "ConfigError",
     "FeasibilityResult",
     "Robot",
+    "SearchPlan",
     "SearchResult",
+    "ShardResult",
     "TrajectoryResult",
     "Workspace",
     "__version__",

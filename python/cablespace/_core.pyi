@@ -2,7 +2,7 @@
 
 from collections.abc import Callable, Sequence
 from os import PathLike
-from typing import Any, Optional, Union, final
+from typing import Any, Literal, Optional, Union, final
 
 import numpy as np
 import numpy.typing as npt
@@ -13,6 +13,8 @@ __all__ = [
     "Arrangement",
     "Workspace",
     "SearchResult",
+    "SearchPlan",
+    "ShardResult",
     "FeasibilityResult",
     "feasible",
     "algorithms",
@@ -30,6 +32,15 @@ DEFAULT_ALGORITHM: str
 DEFAULT_PRESET: str
 DEFAULT_TOL: float
 MAX_CABLES: int
+
+_Mode: TypeAlias = Literal["platform", "hybrid", "equilibrium"]
+"""An equilibrium mode (MODEL.md §5); the core refuses one it does not implement."""
+
+_Verdict: TypeAlias = Literal["feasible", "infeasible", "boundary"]
+"""The verdict of one feasibility test."""
+
+_Role: TypeAlias = Literal["single", "loop"]
+"""The role of an anchor candidate."""
 
 _Divisions: TypeAlias = Union[int, str, Sequence[int]]
 """Grid divisions: N, (NX, NY, NZ) or the CLI's ``"N"`` / ``"NX,NY,NZ"``."""
@@ -90,7 +101,7 @@ class Robot:
         """Anchor candidates b_k in F1, shape (n_a, 3)."""
 
     @property
-    def anchor_roles(self) -> list[str]:
+    def anchor_roles(self) -> list[_Role]:
         """``"single"`` or ``"loop"`` per anchor candidate."""
 
     @property
@@ -130,8 +141,8 @@ class Robot:
         """The config's grid divisions."""
 
     @property
-    def mode(self) -> str:
-        """The config's mode, ``"hybrid"`` or ``"platform"``."""
+    def mode(self) -> _Mode:
+        """The config's mode."""
 
     def gravity_wrench(self) -> npt.NDArray[np.float64]:
         """w_g, shape (6,)."""
@@ -145,10 +156,10 @@ class Robot:
     def workspace(
         self,
         id: int,
-        mode: Optional[str] = None,
+        *,
+        mode: Optional[_Mode] = None,
         divisions: Optional[_Divisions] = None,
         algorithm: Optional[str] = None,
-        *,
         tol: float = ...,
     ) -> Workspace:
         """The static workspace of arrangement ``id`` (GIL released)."""
@@ -156,7 +167,7 @@ class Robot:
     def wrench_matrix(self, id: int, point: npt.ArrayLike) -> npt.NDArray[np.float64]:
         """(9, n_c): rows W_TP then W_SW at ``point``."""
 
-    def problem(self, id: int, point: npt.ArrayLike, mode: Optional[str] = None) -> dict[str, Any]:
+    def problem(self, id: int, point: npt.ArrayLike, mode: Optional[_Mode] = None) -> dict[str, Any]:
         """Keyword arguments of ``feasible`` for arrangement ``id`` at ``point``."""
 
     def trajectory(
@@ -173,16 +184,119 @@ class Robot:
     def search(
         self,
         top: Optional[int] = None,
-        mode: Optional[str] = None,
+        *,
+        mode: Optional[_Mode] = None,
         divisions: Optional[_Divisions] = None,
         single_candidates: Optional[Sequence[str]] = None,
         threads: Optional[int] = None,
         progress: Optional[Callable[[int, int], object]] = None,
-        *,
         algorithm: Optional[str] = None,
         tol: float = ...,
     ) -> SearchResult:
         """Ranks all arrangements by workspace size (GIL released, Ctrl-C stops it)."""
+
+    def search_plan(
+        self,
+        top: Optional[int] = None,
+        *,
+        mode: Optional[_Mode] = None,
+        divisions: Optional[_Divisions] = None,
+        single_candidates: Optional[Sequence[str]] = None,
+        algorithm: Optional[str] = None,
+        tol: float = ...,
+    ) -> SearchPlan:
+        """The checked inputs of ``search``: its shards run anywhere, ``merge`` joins them."""
+
+    def __reduce__(self) -> tuple[Callable[[str], Robot], tuple[str]]: ...
+
+@final
+class SearchPlan:
+    """The checked inputs of one search; picklable (its TOML text and settings)."""
+
+    @property
+    def run(self) -> str:
+        """The run hash (as in the CLI's ``summary.json``)."""
+
+    @property
+    def robot(self) -> Robot: ...
+    @property
+    def n_arrangements(self) -> int: ...
+    @property
+    def n_chunks(self) -> int: ...
+    @property
+    def chunk(self) -> int: ...
+    @property
+    def top(self) -> Optional[int]: ...
+    @property
+    def mode(self) -> _Mode: ...
+    @property
+    def divisions(self) -> tuple[int, int, int]: ...
+    @property
+    def algorithm(self) -> str: ...
+    @property
+    def tol(self) -> float: ...
+    def shard_size(self, index: int, count: int) -> int:
+        """Arrangements in shard ``index/count``."""
+
+    def run_shard(
+        self,
+        index: int,
+        count: int,
+        *,
+        threads: Optional[int] = None,
+        progress: Optional[Callable[[int, int], object]] = None,
+    ) -> ShardResult:
+        """Searches shard ``index/count`` (as ``cablespace search --shard``), GIL released."""
+
+    def merge(self, parts: Sequence[ShardResult], *, wall: Optional[float] = None) -> SearchResult:
+        """Joins the results of all shards of this plan (as ``cablespace merge``)."""
+
+    @staticmethod
+    def _restore(
+        config: str,
+        mode: str,
+        divisions: tuple[int, int, int],
+        algorithm: str,
+        tol: float,
+        top: Optional[int],
+    ) -> SearchPlan: ...
+    def __reduce__(self) -> tuple[Any, ...]: ...
+
+@final
+class ShardResult:
+    """One shard's ranking (its top K with ``top``) and counters; picklable."""
+
+    @property
+    def run(self) -> str: ...
+    @property
+    def shard(self) -> str:
+        """``"I/N"``."""
+
+    @property
+    def id(self) -> npt.NDArray[np.int64]: ...
+    @property
+    def n_feasible(self) -> npt.NDArray[np.int64]: ...
+    @property
+    def n_arrangements(self) -> int: ...
+    @property
+    def n_pruned(self) -> int: ...
+    @property
+    def tests(self) -> int: ...
+    @property
+    def wall(self) -> float: ...
+    @property
+    def threads(self) -> int: ...
+    @staticmethod
+    def _restore(
+        run: str,
+        index: int,
+        count: int,
+        ids: npt.NDArray[np.uint64],
+        counts: npt.NDArray[np.uint32],
+        totals: tuple[int, int, int, int, float, int],
+    ) -> ShardResult: ...
+    def __reduce__(self) -> tuple[Any, ...]: ...
+    def __len__(self) -> int: ...
 
 @final
 class Arrangement:
@@ -302,7 +416,7 @@ class Workspace:
     @property
     def id(self) -> int: ...
     @property
-    def mode(self) -> str: ...
+    def mode(self) -> _Mode: ...
     @property
     def divisions(self) -> tuple[int, int, int]: ...
     @property
@@ -313,20 +427,35 @@ class Workspace:
 
 @final
 class SearchResult:
-    """The ranking of a search, best first, with the columns of ``ranking.csv``."""
+    """The ranking of a search, best first, with the columns of ``ranking.csv``;
+    ``singles`` and ``exits`` as index arrays into ``anchor_names`` / ``exit_names``."""
 
     @property
     def rank(self) -> npt.NDArray[np.int64]: ...
     @property
     def id(self) -> npt.NDArray[np.int64]: ...
     @property
-    def singles(self) -> npt.NDArray[np.str_]: ...
+    def singles(self) -> npt.NDArray[np.int16]:
+        """(rows, n_SC): anchor index of each single cable."""
+
     @property
-    def exits(self) -> npt.NDArray[np.str_]: ...
+    def exits(self) -> npt.NDArray[np.int16]:
+        """(rows, n_c): exit index of each cable, cable order."""
+
     @property
     def n_feasible(self) -> npt.NDArray[np.int64]: ...
     @property
     def ratio(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def anchor_names(self) -> list[str]: ...
+    @property
+    def exit_names(self) -> list[str]: ...
+    @property
+    def cable_names(self) -> list[str]: ...
+    @property
+    def best(self) -> Optional[Workspace]:
+        """The best arrangement's workspace (``best_workspace.csv``)."""
+
     @property
     def columns(self) -> list[str]: ...
     @property
@@ -334,9 +463,11 @@ class SearchResult:
     @property
     def n_arrangements(self) -> int: ...
     @property
+    def n_shards(self) -> int: ...
+    @property
     def top(self) -> Optional[int]: ...
     @property
-    def mode(self) -> str: ...
+    def mode(self) -> _Mode: ...
     @property
     def divisions(self) -> tuple[int, int, int]: ...
     @property
@@ -350,8 +481,11 @@ class SearchResult:
     def to_dict(self) -> dict[str, npt.NDArray[Any]]:
         """The columns as numpy arrays."""
 
+    def names(self, column: Literal["singles", "exits"]) -> list[str]:
+        """Space-separated names per row, as in ``ranking.csv``."""
+
     def to_pandas(self) -> Any:
-        """A ``pandas.DataFrame`` (pandas optional)."""
+        """A ``pandas.DataFrame`` (pandas optional), names as in ``ranking.csv``."""
 
     def to_csv(self) -> str:
         """The ``ranking.csv`` text."""
@@ -365,7 +499,7 @@ class FeasibilityResult:
     @property
     def feasible(self) -> bool: ...
     @property
-    def verdict(self) -> str: ...
+    def verdict(self) -> _Verdict: ...
     @property
     def margin(self) -> Optional[float]: ...
     @property

@@ -25,7 +25,7 @@ if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
     from ._core import Robot, SearchResult, TrajectoryResult, Workspace
-    from ._core import _Divisions
+    from ._core import _Divisions, _Mode
 
 __all__ = ["workspace", "arrangement", "ranking_histogram", "tilt", "trajectory"]
 
@@ -61,10 +61,10 @@ def _equal_aspect(ax: Any, lo: np.ndarray, hi: np.ndarray) -> None:
 def workspace(
     robot: Robot,
     id: int,
-    mode: Optional[str] = None,
+    *,
+    mode: Optional[_Mode] = None,
     divisions: Optional[_Divisions] = None,
     algorithm: Optional[str] = None,
-    *,
     ws: Optional[Workspace] = None,
     show_infeasible: bool = False,
     title: Optional[str] = None,

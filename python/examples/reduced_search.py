@@ -51,9 +51,10 @@ def main(argv: list[str] | None = None) -> int:
     print(file=sys.stderr)
     print(f"{result!r}: {result.tests:,} feasibility tests in {result.wall:.1f} s on {result.threads} threads")
     print("rank      id  singles  exits (L1a L1b L2a L2b L3a L3b S1 S2)  N_S  R_S")
+    singles, exits = result.names("singles"), result.names("exits")
     for i in range(min(10, len(result))):
         print(
-            f"{result.rank[i]:>4} {result.id[i]:>7}  {result.singles[i]:<8} {result.exits[i]:<38}"
+            f"{result.rank[i]:>4} {result.id[i]:>7}  {singles[i]:<8} {exits[i]:<38}"
             f" {result.n_feasible[i]:>4}  {result.ratio[i]:.3f}"
         )
 

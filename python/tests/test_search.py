@@ -16,11 +16,11 @@ from cablespace import Robot, SearchResult
 REDUCED = ["R1", "R6", "R11"]
 
 
-def test_columns_match_ranking_csv(reduced_result: SearchResult) -> None:
+def test_columns_match_ranking_csv(robot: Robot, reduced_result: SearchResult) -> None:
     r = reduced_result
     assert r.columns == ["rank", "id", "singles", "exits", "n_feasible", "ratio"]
     assert len(r) == r.n_arrangements == 120_960
-    assert r.n_points == 4 and r.divisions == (1, 1, 0) and r.top is None
+    assert r.n_points == 4 and r.divisions == (1, 1, 0) and r.top is None and r.n_shards == 1
     np.testing.assert_array_equal(r.rank, np.arange(1, len(r) + 1))
     assert r.id.dtype == np.int64 and r.n_feasible.dtype == np.int64
     assert sorted(r.id.tolist()) == list(range(120_960))
@@ -28,18 +28,55 @@ def test_columns_match_ranking_csv(reduced_result: SearchResult) -> None:
     key = np.lexsort((r.id, -r.n_feasible))
     np.testing.assert_array_equal(key, np.arange(len(r)))
     np.testing.assert_allclose(r.ratio, r.n_feasible / 4)
-    assert set(" ".join(r.singles[:1000]).split()) <= set(REDUCED)
-    assert len(r.exits[0].split()) == 8
+    # singles and exits: integer index arrays, one row per arrangement, names alongside.
+    assert r.singles.shape == (len(r), 2) and r.exits.shape == (len(r), 8)
+    assert r.singles.dtype.kind == "i" and r.exits.dtype.kind == "i"
+    assert r.anchor_names == robot.anchor_names and r.exit_names == robot.exit_names
+    assert r.cable_names == robot.cable_names
+    names = np.asarray(r.anchor_names)
+    assert set(names[r.singles].ravel()) == set(REDUCED)
+    reduced = robot.with_set("cables.single_candidates", REDUCED)
+    for i in (0, 1, 777, len(r) - 1):
+        a = reduced.arrangement(int(r.id[i]))
+        assert names[r.singles[i]].tolist() == a.singles
+        assert np.asarray(r.exit_names)[r.exits[i]].tolist() == a.exits
+    singles, exits = r.names("singles"), r.names("exits")
+    assert len(singles) == len(exits) == len(r)
     lines = r.to_csv().splitlines()
     assert lines[0] == "rank,id,singles,exits,n_feasible,ratio"
     assert len(lines) == len(r) + 1
-    first = lines[1].split(",")
-    assert first[:5] == ["1", str(r.id[0]), r.singles[0], r.exits[0], str(r.n_feasible[0])]
-    assert float(first[5]) == pytest.approx(r.ratio[0])
+    for i in (0, 4095, 4096, len(r) - 1):  # across the writer's batches
+        row = lines[i + 1].split(",")
+        assert row[:5] == [str(i + 1), str(r.id[i]), singles[i], exits[i], str(r.n_feasible[i])]
+        assert float(row[5]) == pytest.approx(r.ratio[i])
+    with pytest.raises(ValueError, match="names"):
+        r.names("ratio")  # type: ignore[arg-type]
     d = r.to_dict()
     assert list(d) == r.columns
+    assert d["singles"] is r.singles
     assert r.wall > 0 and r.threads >= 1 and r.tests > 0
     assert "SearchResult(" in repr(r)
+    for col in (r.rank, r.id, r.singles, r.exits, r.n_feasible, r.ratio):
+        assert not col.flags.writeable
+
+
+def test_best_is_the_workspace_of_the_first_row(robot: Robot) -> None:
+    res = robot.search(top=3, divisions=2, single_candidates=REDUCED)
+    assert res.best is not None
+    ws = robot.with_set("cables.single_candidates", REDUCED).workspace(int(res.id[0]), divisions=2)
+    assert res.best.id == ws.id == res.id[0]
+    assert res.best.n_feasible == res.n_feasible[0] > 0
+    np.testing.assert_array_equal(res.best.points, ws.points)
+    np.testing.assert_array_equal(res.best.feasible, ws.feasible)
+    np.testing.assert_array_equal(res.best.margin, ws.margin)
+
+
+def test_arguments_after_the_first_are_keyword_only(robot: Robot) -> None:
+    with pytest.raises(TypeError):
+        robot.search(1, "platform")  # type: ignore[misc]
+    with pytest.raises(TypeError):
+        robot.workspace(0, "platform")  # type: ignore[misc]
+    assert len(robot.search(2, divisions=0, single_candidates=REDUCED)) == 2
 
 
 def test_to_pandas(reduced_result: SearchResult) -> None:
@@ -48,7 +85,9 @@ def test_to_pandas(reduced_result: SearchResult) -> None:
     assert list(df.columns) == reduced_result.columns
     assert len(df) == len(reduced_result)
     again = pd.read_csv(io.StringIO(reduced_result.to_csv()))
-    pd.testing.assert_frame_equal(df.head(50), again.head(50), check_dtype=False)
+    pd.testing.assert_frame_equal(df, again, check_dtype=False)
+    df.loc[0, "n_feasible"] = -1  # its own, writable copy
+    assert reduced_result.n_feasible[0] != -1
 
 
 def test_top_is_the_head_of_the_full_ranking(robot: Robot, reduced_result: SearchResult) -> None:
@@ -106,7 +145,7 @@ def _max_gap_while(work: Callable[[], object]) -> tuple[float, float]:
 
 
 def test_search_releases_the_gil(robot: Robot) -> None:
-    duration, gap = _max_gap_while(lambda: robot.search(divisions=1, single_candidates=REDUCED))
+    duration, gap = _max_gap_while(lambda: robot.search(divisions=3, single_candidates=REDUCED))
     assert duration > 0.3, "the search must be long enough to show anything"
     assert gap < 0.5 * duration, (duration, gap)
 
@@ -149,3 +188,62 @@ def test_threads_run_searches_concurrently(robot: Robot) -> None:
     assert len(results) == 2
     np.testing.assert_array_equal(results[0].id, results[1].id)
     assert cablespace.Robot.preset().count() == 1_451_520
+
+
+def test_shards_merge_to_the_search(robot: Robot) -> None:
+    """`search_plan` + `run_shard` + `merge` (what cablespace.distributed runs) is `search`."""
+    full = robot.search(top=40, divisions=2, single_candidates=REDUCED)
+    plan = robot.search_plan(40, divisions=2, single_candidates=REDUCED)
+    assert plan.n_arrangements == 120_960 and plan.n_chunks == 168 and plan.chunk == 720
+    assert plan.top == 40 and plan.divisions == (2, 2, 2) and plan.mode == "hybrid"
+    parts = [plan.run_shard(i, 7, threads=1) for i in range(7)]
+    assert [p.shard for p in parts] == [f"{i}/7" for i in range(7)]
+    assert sum(p.n_arrangements for p in parts) == 120_960
+    assert [p.n_arrangements for p in parts] == [plan.shard_size(i, 7) for i in range(7)]
+    assert all(len(p) == 40 for p in parts)  # each shard keeps its own top K
+    merged = plan.merge(parts[::-1])  # any order
+    assert merged.n_shards == 7 and len(merged) == 40
+    for col in ("id", "n_feasible", "ratio", "singles", "exits", "rank"):
+        np.testing.assert_array_equal(getattr(merged, col), getattr(full, col), err_msg=col)
+    assert merged.to_csv() == full.to_csv()
+    assert merged.best is not None and full.best is not None
+    np.testing.assert_array_equal(merged.best.margin, full.best.margin)
+    assert merged.tests == sum(p.tests for p in parts)
+
+
+def test_merge_refuses_an_incomplete_or_foreign_split(robot: Robot) -> None:
+    plan = robot.search_plan(5, divisions=0, single_candidates=REDUCED)
+    parts = [plan.run_shard(i, 3) for i in range(3)]
+    with pytest.raises(ValueError, match="missing shards: 1/3"):
+        plan.merge([parts[0], parts[2]])
+    with pytest.raises(ValueError, match="given twice"):
+        plan.merge([parts[0], parts[1], parts[1], parts[2]])
+    with pytest.raises(ValueError, match="nothing to merge"):
+        plan.merge([])
+    other = robot.search_plan(6, divisions=0, single_candidates=REDUCED)
+    assert other.run != plan.run
+    with pytest.raises(ValueError, match="another search"):
+        other.merge(parts)
+    with pytest.raises(ValueError, match="shard 3/3"):
+        plan.run_shard(3, 3)
+
+
+def test_robot_plan_and_shard_results_pickle(robot: Robot) -> None:
+    import pickle
+
+    r = robot.with_set("wrist.moment_tolerance", 0.07)
+    again = pickle.loads(pickle.dumps(r))
+    assert again.to_toml() == r.to_toml() and again.count() == r.count()
+    plan = r.search_plan(4, mode="platform", divisions=[1, 1, 0], single_candidates=REDUCED, tol=2e-5)
+    p2 = pickle.loads(pickle.dumps(plan))
+    assert p2.run == plan.run and p2.tol == 2e-5 and p2.mode == "platform" and p2.top == 4
+    part = plan.run_shard(1, 2)
+    back = pickle.loads(pickle.dumps(part))
+    assert back.shard == "1/2" and back.run == plan.run
+    np.testing.assert_array_equal(back.id, part.id)
+    np.testing.assert_array_equal(back.n_feasible, part.n_feasible)
+    assert (back.n_arrangements, back.tests, back.threads) == (part.n_arrangements, part.tests, part.threads)
+    res = p2.merge([plan.run_shard(0, 2), back])
+    local = r.search(4, mode="platform", divisions=[1, 1, 0], single_candidates=REDUCED, tol=2e-5)
+    np.testing.assert_array_equal(res.id, local.id)
+    np.testing.assert_array_equal(res.n_feasible, local.n_feasible)

@@ -17,12 +17,12 @@ pub fn vec1<'py, T: numpy::Element>(py: Python<'py>, v: Vec<T>) -> Result<Bound<
 }
 
 /// A read-only `rows × cols` array from row-major data.
-pub fn mat<'py>(
+pub fn mat<'py, T: numpy::Element>(
     py: Python<'py>,
     rows: usize,
     cols: usize,
-    data: Vec<f64>,
-) -> Result<Bound<'py, PyArray2<f64>>> {
+    data: Vec<T>,
+) -> Result<Bound<'py, PyArray2<T>>> {
     debug_assert_eq!(data.len(), rows * cols);
     let a = PyArray1::from_vec(py, data).reshape([rows, cols])?;
     freeze(a)
@@ -36,15 +36,6 @@ pub fn points<'py>(
     let data: Vec<f64> = pts.into_iter().flatten().collect();
     let n = data.len() / 3;
     mat(py, n, 3, data)
-}
-
-/// A read-only array of Python strings (numpy dtype `<U…`).
-pub fn strings<'py>(py: Python<'py>, v: Vec<String>) -> Result<Bound<'py, PyAny>> {
-    let np = py.import("numpy")?;
-    let kw = PyDict::new(py);
-    kw.set_item("dtype", "str")?;
-    let a = np.getattr("array")?.call((v,), Some(&kw))?;
-    freeze(a)
 }
 
 /// Any array-like as a float64 array of `ndim` dimensions: (shape, row-major data).

@@ -24,6 +24,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<robot::PyWorkspace>()?;
     m.add_class::<search::PySearchResult>()?;
     m.add_class::<trajectory::PyTrajectory>()?;
+    m.add_class::<search::PySearchPlan>()?;
+    m.add_class::<search::PyShardResult>()?;
     m.add_class::<feasible::PyFeasibilityResult>()?;
     m.add_function(wrap_pyfunction!(feasible::feasible, m)?)?;
     m.add_function(wrap_pyfunction!(feasible::algorithms, m)?)?;

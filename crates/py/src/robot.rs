@@ -3,7 +3,7 @@
 use crate::arrays;
 use crate::convert;
 use crate::error::{Error, Result};
-use crate::search::{PySearchResult, SearchArgs};
+use crate::search::{PySearchPlan, PySearchResult, SearchArgs, check_progress};
 use cablespace_feasibility::{DEFAULT_TOL, by_name};
 use cablespace_model::{Mode, Override, PRESETS, Robot, Role};
 use cablespace_search::Evaluator;
@@ -257,7 +257,7 @@ impl PyRobot {
     /// margin s* at every point. ``mode`` (``"hybrid"``/``"platform"``/``"equilibrium"``), ``divisions`` (N,
     /// (NX, NY, NZ) or ``"NX,NY,NZ"``) and ``algorithm`` default to the config's / the
     /// default algorithm. Runs with the GIL released.
-    #[pyo3(signature = (id, mode = None, divisions = None, algorithm = None, *, tol = DEFAULT_TOL))]
+    #[pyo3(signature = (id, *, mode = None, divisions = None, algorithm = None, tol = DEFAULT_TOL))]
     fn workspace(
         &self,
         py: Python<'_>,
@@ -290,40 +290,7 @@ impl PyRobot {
             let mut algo = by_name(&algo_name)?;
             Ok(cablespace_search::workspace(&eval, &arr, algo.as_mut())?)
         })?;
-        let n_feasible = ws.n_feasible();
-        let ratio = ws.ratio();
-        let n_points = ws.points.len();
-        // Equilibrium mode: θ* (degrees) and φ per point, NaN where no admissible
-        // orientation exists (numpy's convention; files never hold NaN).
-        let (tilt, rotation) = if ws.equilibria.is_empty() {
-            (vec![f64::NAN; n_points], vec![f64::NAN; 3 * n_points])
-        } else {
-            let tilt = ws
-                .equilibria
-                .iter()
-                .map(|e| e.map_or(f64::NAN, |e| e.tilt.to_degrees()))
-                .collect();
-            let rot = ws
-                .equilibria
-                .iter()
-                .flat_map(|e| e.map_or([f64::NAN; 3], |e| [e.phi.x, e.phi.y, e.phi.z]))
-                .collect();
-            (tilt, rot)
-        };
-        Ok(PyWorkspace {
-            tilt: arrays::vec1(py, tilt)?.unbind(),
-            rotation: arrays::mat(py, n_points, 3, rotation)?.unbind(),
-            points: arrays::points(py, ws.points)?.unbind(),
-            feasible: arrays::vec1(py, ws.feasible)?.unbind(),
-            margin: arrays::vec1(py, ws.margin)?.unbind(),
-            ratio,
-            n_feasible,
-            id: id as u64,
-            mode: mode.as_str(),
-            divisions: (grid.divisions[0], grid.divisions[1], grid.divisions[2]),
-            algorithm,
-            tol,
-        })
+        PyWorkspace::new(py, ws, id as u64, mode, &grid, &algorithm, tol)
     }
 
     /// The wrench matrix of arrangement ``id`` with the plate at ``point`` (F0): shape
@@ -410,8 +377,8 @@ impl PyRobot {
     /// Runs with the GIL released. Ctrl-C (or an exception raised by ``progress``) stops
     /// the search within about a second and is re-raised.
     #[pyo3(signature = (
-        top = None, mode = None, divisions = None, single_candidates = None, threads = None,
-        progress = None, *, algorithm = None, tol = DEFAULT_TOL
+        top = None, *, mode = None, divisions = None, single_candidates = None, threads = None,
+        progress = None, algorithm = None, tol = DEFAULT_TOL
     ))]
     fn search(
         &self,
@@ -425,42 +392,45 @@ impl PyRobot {
         algorithm: Option<&str>,
         tol: f64,
     ) -> Result<PySearchResult> {
-        let robot = match single_candidates {
-            None => Arc::clone(&self.robot),
-            Some(names) => {
-                let value = format!(
-                    "[{}]",
-                    names
-                        .iter()
-                        .map(|n| convert::toml_string(n))
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                );
-                let o = Override {
-                    key: "cables.single_candidates".into(),
-                    value,
-                };
-                Arc::new(self.robot.with_overrides(&[o])?)
-            }
-        };
-        if let Some(p) = &progress
-            && !p.is_callable()
-        {
-            return Err(Error::Py(pyo3::exceptions::PyTypeError::new_err(
-                "progress: expected a callable(done, total)",
-            )));
-        }
-        let mode = convert::mode(&robot, mode)?;
-        let args = SearchArgs {
-            mode,
-            grid: convert::grid(&robot, convert::divisions(divisions)?)?,
-            algorithm: convert::algorithm_for(mode, algorithm)?,
-            tol: convert::tol(tol)?,
-            top: convert::positive("top", top)?,
-            threads: convert::positive("threads", threads)?,
-            robot,
-        };
-        crate::search::search(py, args, progress.map(Bound::unbind))
+        let args = self.search_args(top, mode, divisions, single_candidates, algorithm, tol)?;
+        let threads = convert::positive("threads", threads)?;
+        check_progress(progress.as_ref())?;
+        crate::search::search(py, args, threads, progress.map(Bound::unbind))
+    }
+
+    /// The checked inputs of ``search`` with these arguments, as a ``SearchPlan``: its
+    /// shards can run anywhere (``plan.run_shard(i, n)``, e.g. on a cluster's workers:
+    /// ``cablespace.distributed``) and ``plan.merge`` joins them into the result
+    /// ``search`` gives. Raises the exceptions ``search`` raises for bad arguments.
+    #[pyo3(signature = (
+        top = None, *, mode = None, divisions = None, single_candidates = None,
+        algorithm = None, tol = DEFAULT_TOL
+    ))]
+    fn search_plan(
+        &self,
+        top: Option<i64>,
+        mode: Option<&str>,
+        divisions: Option<&Bound<'_, PyAny>>,
+        single_candidates: Option<Vec<String>>,
+        algorithm: Option<&str>,
+        tol: f64,
+    ) -> Result<PySearchPlan> {
+        let args = self.search_args(top, mode, divisions, single_candidates, algorithm, tol)?;
+        Ok(PySearchPlan::new(args))
+    }
+
+    /// Pickled as its TOML text: ``Robot.from_str(robot.to_toml())``.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> Result<Bound<'py, PyTuple>> {
+        let py = slf.py();
+        Ok(PyTuple::new(
+            py,
+            [
+                slf.get_type().getattr("from_str")?,
+                (slf.get().robot.toml.clone(),)
+                    .into_pyobject(py)?
+                    .into_any(),
+            ],
+        )?)
     }
 
     /// Drives arrangement ``id`` along a trajectory (docs/model.md §10): ``builtin`` (one of
@@ -494,6 +464,45 @@ impl PyRobot {
 }
 
 impl PyRobot {
+    /// The checked arguments of `search` / `search_plan`.
+    fn search_args(
+        &self,
+        top: Option<i64>,
+        mode: Option<&str>,
+        divisions: Option<&Bound<'_, PyAny>>,
+        single_candidates: Option<Vec<String>>,
+        algorithm: Option<&str>,
+        tol: f64,
+    ) -> Result<SearchArgs> {
+        let robot = match single_candidates {
+            None => Arc::clone(&self.robot),
+            Some(names) => {
+                let value = format!(
+                    "[{}]",
+                    names
+                        .iter()
+                        .map(|n| convert::toml_string(n))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                );
+                let o = Override {
+                    key: "cables.single_candidates".into(),
+                    value,
+                };
+                Arc::new(self.robot.with_overrides(&[o])?)
+            }
+        };
+        let mode = convert::mode(&robot, mode)?;
+        Ok(SearchArgs {
+            mode,
+            grid: convert::grid(&robot, convert::divisions(divisions)?)?,
+            algorithm: convert::algorithm_for(mode, algorithm)?,
+            tol: convert::tol(tol)?,
+            top: convert::positive("top", top)?,
+            robot,
+        })
+    }
+
     /// W_TP and W_SW columns of `arr` at `p`.
     fn columns(&self, arr: &cablespace_model::Arrangement, p: &Vector3<f64>) -> Result<Columns> {
         let r = &self.robot;
@@ -650,6 +659,54 @@ pub struct PyWorkspace {
     /// The boundary tolerance on s* (N).
     #[pyo3(get)]
     tol: f64,
+}
+
+impl PyWorkspace {
+    /// The Python object of a workspace of arrangement `id`.
+    pub fn new(
+        py: Python<'_>,
+        ws: cablespace_search::Workspace,
+        id: u64,
+        mode: Mode,
+        grid: &cablespace_model::Grid,
+        algorithm: &str,
+        tol: f64,
+    ) -> Result<PyWorkspace> {
+        let n_feasible = ws.n_feasible();
+        let ratio = ws.ratio();
+        let n_points = ws.points.len();
+        // Equilibrium mode: θ* (degrees) and φ per point, NaN where no admissible
+        // orientation exists (numpy's convention; files never hold NaN).
+        let (tilt, rotation) = if ws.equilibria.is_empty() {
+            (vec![f64::NAN; n_points], vec![f64::NAN; 3 * n_points])
+        } else {
+            let tilt = ws
+                .equilibria
+                .iter()
+                .map(|e| e.map_or(f64::NAN, |e| e.tilt.to_degrees()))
+                .collect();
+            let rot = ws
+                .equilibria
+                .iter()
+                .flat_map(|e| e.map_or([f64::NAN; 3], |e| [e.phi.x, e.phi.y, e.phi.z]))
+                .collect();
+            (tilt, rot)
+        };
+        Ok(PyWorkspace {
+            tilt: arrays::vec1(py, tilt)?.unbind(),
+            rotation: arrays::mat(py, n_points, 3, rotation)?.unbind(),
+            points: arrays::points(py, ws.points)?.unbind(),
+            feasible: arrays::vec1(py, ws.feasible)?.unbind(),
+            margin: arrays::vec1(py, ws.margin)?.unbind(),
+            ratio,
+            n_feasible,
+            id,
+            mode: mode.as_str(),
+            divisions: (grid.divisions[0], grid.divisions[1], grid.divisions[2]),
+            algorithm: algorithm.to_string(),
+            tol,
+        })
+    }
 }
 
 #[pymethods]
