@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # Builds the Python package `cablespace` (python/) into python/.venv and runs its tests:
-# pytest with warnings as errors, then mypy stubtest of the native module's stub.
+# pytest with warnings as errors (python/tests, including cablespace.distributed on a Dask
+# LocalCluster and a local Ray cluster, both on loopback), then mypy stubtest of the native
+# module's stub.
 # Works from a fresh clone; exits non-zero on any failure.
 #
 #   scripts/python-tests.sh            # build (release) + all tests
@@ -18,10 +20,13 @@ if [[ ! -x "$py" ]]; then
 fi
 echo "== installing test requirements"
 "$py" -m pip install --quiet --disable-pip-version-check \
-    maturin numpy pytest matplotlib mypy mcap
-# pandas is optional: SearchResult.to_pandas is tested when it is there.
+    maturin numpy pytest matplotlib mypy mcap "dask[distributed]" tqdm
+# pandas and ray are optional: SearchResult.to_pandas and the Ray tests of
+# cablespace.distributed run when they are there.
 "$py" -m pip install --quiet --disable-pip-version-check pandas \
     || echo "(pandas not installed: its test is skipped)"
+"$py" -m pip install --quiet --disable-pip-version-check ray \
+    || echo "(ray cannot be installed here: the Ray tests are skipped)"
 
 echo "== building and installing cablespace (maturin, release)"
 export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$root/target-py}"
@@ -32,6 +37,7 @@ echo "== pytest"
 # From the repository root, so that the installed package is imported, not python/cablespace
 # (which has no compiled module); python/pyproject.toml sets --import-mode=importlib.
 export MPLBACKEND=Agg
+export RAY_USAGE_STATS_ENABLED=0
 "$py" -m pytest python/tests -W error "$@"
 
 echo "== mypy stubtest cablespace._core"

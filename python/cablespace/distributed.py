@@ -45,6 +45,7 @@ workspace), whatever the number of shards, workers or threads.
 
 from __future__ import annotations
 
+import importlib
 import sys
 import time
 import uuid
@@ -74,6 +75,11 @@ def default_shards(plan: SearchPlan, worker_threads: int) -> int:
     return max(1, min(SHARDS_PER_THREAD * max(1, worker_threads), plan.n_chunks))
 
 
+def _optional(name: str) -> Any:
+    """An optional dependency (untyped here: dask, ray and tqdm type themselves unevenly)."""
+    return importlib.import_module(name)
+
+
 def _positive(name: str, value: Optional[int]) -> Optional[int]:
     if value is None:
         return None
@@ -98,10 +104,10 @@ class _Progress:
         self.bar: Any = None
         if progress is True:
             try:
-                from tqdm import tqdm
+                tqdm = _optional("tqdm").tqdm
             except ImportError:
-                tqdm = None
-            if tqdm is not None:
+                pass  # no bar without tqdm
+            else:
                 self.bar = tqdm(total=self.total, unit="arr", unit_scale=True, file=sys.stderr)
                 self.bar.set_postfix_str(f"shards 0/{shards}")
 
@@ -182,8 +188,7 @@ def search(
         raise TypeError(
             f'client: expected a dask.distributed.Client or "ray", got {type(client).__name__}'
         )
-    from distributed import as_completed
-
+    as_completed = _optional("distributed").as_completed
     start = time.monotonic()
     plan = _plan(robot, top, mode, divisions, single_candidates, algorithm, tol)
     threads = _positive("threads", threads)
@@ -209,6 +214,20 @@ def search(
     return plan.merge(parts, wall=time.monotonic() - start)
 
 
+def _ray_get(ref: Any) -> ShardResult:
+    """``ray.get(ref)``, re-raising a task's exception with its own type (the cause of Ray's
+    ``RayTaskError``, which is chained to it)."""
+    ray = _optional("ray")
+    try:
+        part: ShardResult = ray.get(ref)
+    except ray.exceptions.RayTaskError as e:
+        cause = getattr(e, "cause", None)
+        if isinstance(cause, BaseException):
+            raise cause from e
+        raise
+    return part
+
+
 def ray_search(
     robot: Robot,
     *,
@@ -228,7 +247,7 @@ def ray_search(
     are retried up to ``max_retries`` times. Default ``shards``: 4 per CPU of the cluster.
     A task's exception is re-raised with its own type (the cause of Ray's
     ``RayTaskError``)."""
-    import ray
+    ray = _optional("ray")
 
     if not ray.is_initialized():
         raise RuntimeError("ray_search: call ray.init() first (or pass a Dask client to search)")
@@ -247,13 +266,7 @@ def ray_search(
         while pending:
             ready, pending = ray.wait(pending, num_returns=1, timeout=0.2)
             for ref in ready:
-                try:
-                    part = ray.get(ref)
-                except ray.exceptions.RayTaskError as e:
-                    cause = getattr(e, "cause", None)
-                    if isinstance(cause, BaseException):
-                        raise cause from e
-                    raise
+                part = _ray_get(ref)
                 parts.append(part)
                 bar.update(part)
     except BaseException:
