@@ -115,8 +115,8 @@ class _Progress:
         self.done += part.n_arrangements
         self.parts += 1
         if self.bar is not None:
+            self.bar.set_postfix_str(f"shards {self.parts}/{self.shards}", refresh=False)
             self.bar.update(part.n_arrangements)
-            self.bar.set_postfix_str(f"shards {self.parts}/{self.shards}")
         if self.callback is not None:
             self.callback(self.done, self.total)
 
