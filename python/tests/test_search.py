@@ -247,3 +247,24 @@ def test_robot_plan_and_shard_results_pickle(robot: Robot) -> None:
     local = r.search(4, mode="platform", divisions=[1, 1, 0], single_candidates=REDUCED, tol=2e-5)
     np.testing.assert_array_equal(res.id, local.id)
     np.testing.assert_array_equal(res.n_feasible, local.n_feasible)
+
+
+def test_equilibrium_mode_has_a_mean_tilt_column(robot: Robot) -> None:
+    """Equilibrium mode ranks with a mean_tilt_deg column; the shards carry it to the merge."""
+    kw = dict(mode="equilibrium", divisions="1,1,0", single_candidates=REDUCED)
+    res = robot.search(30, **kw)  # type: ignore[arg-type]
+    assert res.columns[-1] == "mean_tilt_deg" and res.mean_tilt_deg is not None
+    assert res.mean_tilt_deg.shape == (30,) and not res.mean_tilt_deg.flags.writeable
+    # NaN exactly where no point is feasible (no tilt to average); empty in ranking.csv.
+    np.testing.assert_array_equal(np.isnan(res.mean_tilt_deg), res.n_feasible == 0)
+    lines = res.to_csv().splitlines()
+    assert lines[0] == "rank,id,singles,exits,n_feasible,ratio,mean_tilt_deg"
+    assert all(len(line.split(",")) == 7 for line in lines)
+    plan = robot.search_plan(30, **kw)  # type: ignore[arg-type]
+    parts = [plan.run_shard(i, 3) for i in range(3)]
+    assert all(p.mean_tilt_deg is not None and len(p.mean_tilt_deg) == len(p) for p in parts)
+    merged = plan.merge(parts)
+    assert merged.to_csv() == res.to_csv()
+    np.testing.assert_array_equal(merged.mean_tilt_deg, res.mean_tilt_deg)
+    assert list(merged.to_dict()) == res.columns
+    assert robot.search(3, divisions=0, single_candidates=REDUCED).mean_tilt_deg is None

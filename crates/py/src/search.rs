@@ -11,6 +11,7 @@ use crate::arrays;
 use crate::error::{Error, Result};
 use crate::robot::{PyRobot, PyWorkspace};
 use cablespace_model::{Grid, Mode, Robot};
+use cablespace_output::csv::fmt_f64;
 use cablespace_search::files::{RankingRow, RunKey, best_workspace, ranking_csv};
 use cablespace_search::merge::{MergeError, Totals, check_split, merge_rows};
 use cablespace_search::search::chunk_len;
@@ -86,7 +87,7 @@ impl PySearchPlan {
         };
         let eval = Arc::clone(&self.eval);
         let (total, chunk, top) = (self.total, self.chunk, self.top);
-        let (ids, counts, totals) = py.detach(move || -> Result<_> {
+        let (ids, counts, tilts, totals) = py.detach(move || -> Result<_> {
             let cancel = AtomicBool::new(false);
             let mut raised: Option<PyErr> = None;
             let mut on_progress = |p: Progress| -> bool {
@@ -126,15 +127,25 @@ impl PySearchPlan {
             }
             let ranked = cablespace_search::ranking(&run.state, top);
             let totals = Totals::of(&run);
+            // Equilibrium mode: the mean θ* of each row (NaN without a feasible point).
+            let tilts = if eval.mode() == Mode::Equilibrium {
+                ranked
+                    .iter()
+                    .map(|&(id, _)| run.state.mean_tilt_deg(id).unwrap_or(f64::NAN))
+                    .collect()
+            } else {
+                Vec::new()
+            };
             drop(run);
             let (ids, counts) = ranked.into_iter().unzip();
-            Ok((ids, counts, totals))
+            Ok((ids, counts, tilts, totals))
         })?;
         Ok(PyShardResult {
             run: self.hash.clone(),
             shard,
             ids,
             counts,
+            tilts,
             totals,
         })
     }
@@ -167,17 +178,25 @@ impl PySearchPlan {
         let algorithm = self.algorithm.clone();
         let top = self.top;
         let n_rows: usize = parts.iter().map(|p| p.ids.len()).sum();
-        let parts_rows: Vec<(&[u64], &[u32])> = parts
+        let tilted = self.eval.mode() == Mode::Equilibrium;
+        let parts_rows: Vec<(&[u64], &[u32], &[f64])> = parts
             .iter()
-            .map(|p| (p.ids.as_slice(), p.counts.as_slice()))
+            .map(|p| (p.ids.as_slice(), p.counts.as_slice(), p.tilts.as_slice()))
             .collect();
         let cols = py.detach(move || -> Result<Columns> {
-            let mut rows: Vec<(u64, u32)> = Vec::with_capacity(n_rows);
-            for (ids, counts) in parts_rows {
-                rows.extend(ids.iter().copied().zip(counts.iter().copied()));
+            // (id, N_S, mean tilt or NaN)
+            let mut rows: Vec<(u64, u32, f64)> = Vec::with_capacity(n_rows);
+            for (ids, counts, tilts) in parts_rows {
+                if tilted && tilts.len() != ids.len() {
+                    return Err(Error::value("merge: a shard result without its mean tilts"));
+                }
+                rows.extend(
+                    (0..ids.len())
+                        .map(|k| (ids[k], counts[k], tilts.get(k).map_or(f64::NAN, |&t| t))),
+                );
             }
             let rows = merge_rows(rows, |r| (r.1, r.0), top);
-            Columns::new(&eval, &algorithm, rows)
+            Columns::new(&eval, &algorithm, rows, tilted)
         })?;
         let grid = self.eval.grid();
         let best = match cols.best {
@@ -213,7 +232,10 @@ impl PySearchPlan {
             n_feasible: arrays::vec1(py, cols.n_feasible)?.unbind(),
             singles: arrays::mat(py, n, n_sc, cols.singles)?.unbind(),
             exits: arrays::mat(py, n, n_c, cols.exits)?.unbind(),
-            extra: Vec::new(),
+            extra: match cols.mean_tilt {
+                Some(t) => vec![("mean_tilt_deg".to_string(), arrays::vec1(py, t)?.unbind())],
+                None => Vec::new(),
+            },
             anchor_names: robot.anchors.iter().map(|a| a.name.clone()).collect(),
             exit_names: robot.exits.iter().map(|e| e.name.clone()).collect(),
             cable_names: robot.cable_names(),
@@ -241,11 +263,18 @@ struct Columns {
     singles: Vec<i16>,
     /// Exit index of each cable, row-major (rows × n_c).
     exits: Vec<i16>,
+    /// Equilibrium mode: the mean θ* (degrees) of each row, NaN without a feasible point.
+    mean_tilt: Option<Vec<f64>>,
     best: Option<cablespace_search::Workspace>,
 }
 
 impl Columns {
-    fn new(eval: &Evaluator, algorithm: &str, rows: Vec<(u64, u32)>) -> Result<Columns> {
+    fn new(
+        eval: &Evaluator,
+        algorithm: &str,
+        rows: Vec<(u64, u32, f64)>,
+        tilted: bool,
+    ) -> Result<Columns> {
         let robot = eval.robot();
         let n_loop = 2 * robot.loops.len();
         let n_c = robot.cable_count();
@@ -259,9 +288,10 @@ impl Columns {
             n_singles: n_sc,
             singles: Vec::with_capacity(rows.len() * n_sc),
             exits: Vec::with_capacity(rows.len() * n_c),
+            mean_tilt: tilted.then(|| rows.iter().map(|r| r.2).collect()),
             best: None,
         };
-        for &(id, n) in &rows {
+        for &(id, n, _) in &rows {
             let arr = robot.arrangement(id).map_err(Error::Value)?;
             c.id.push(id as i64);
             c.n_feasible.push(n as i64);
@@ -272,7 +302,7 @@ impl Columns {
                 c.exits.push(index(e)?);
             }
         }
-        if let Some(&(id, _)) = rows.first() {
+        if let Some(&(id, _, _)) = rows.first() {
             c.best = Some(
                 best_workspace(eval, algorithm, id).map_err(|e| Error::Runtime(e.to_string()))?,
             );
@@ -480,6 +510,8 @@ pub struct PyShardResult {
     shard: Shard,
     ids: Vec<u64>,
     counts: Vec<u32>,
+    /// Equilibrium mode: the mean θ* of each row (NaN without a feasible point); else empty.
+    tilts: Vec<f64>,
     totals: Totals,
 }
 
@@ -496,6 +528,7 @@ impl PyShardResult {
         count: u32,
         ids: &Bound<'_, PyArray1<u64>>,
         counts: &Bound<'_, PyArray1<u32>>,
+        tilts: &Bound<'_, PyArray1<f64>>,
         totals: TotalsTuple,
     ) -> Result<PyShardResult> {
         let ids = ids
@@ -508,8 +541,15 @@ impl PyShardResult {
             .as_slice()
             .map_err(|e| Error::value(e.to_string()))?
             .to_vec();
-        if ids.len() != counts.len() {
-            return Err(Error::value("ShardResult: ids and counts differ in length"));
+        let tilts = tilts
+            .readonly()
+            .as_slice()
+            .map_err(|e| Error::value(e.to_string()))?
+            .to_vec();
+        if ids.len() != counts.len() || !(tilts.is_empty() || tilts.len() == ids.len()) {
+            return Err(Error::value(
+                "ShardResult: ids, counts and tilts differ in length",
+            ));
         }
         let (arrangements, evaluated, pruned, tests, wall, threads) = totals;
         Ok(PyShardResult {
@@ -517,6 +557,7 @@ impl PyShardResult {
             shard: shard(index, count)?,
             ids,
             counts,
+            tilts,
             totals: Totals {
                 arrangements,
                 evaluated,
@@ -546,6 +587,7 @@ impl PyShardResult {
             p.shard.count,
             PyArray1::from_slice(py, &p.ids),
             PyArray1::from_slice(py, &p.counts),
+            PyArray1::from_slice(py, &p.tilts),
             totals,
         );
         Ok(PyTuple::new(
@@ -579,6 +621,16 @@ impl PyShardResult {
     #[getter]
     fn n_feasible<'py>(&self, py: Python<'py>) -> Result<Bound<'py, PyArray1<i64>>> {
         arrays::vec1(py, self.counts.iter().map(|&c| c as i64).collect())
+    }
+
+    /// Equilibrium mode: the mean θ* (degrees) of each row, NaN without a feasible point;
+    /// None in the other modes (and for an empty shard).
+    #[getter]
+    fn mean_tilt_deg<'py>(&self, py: Python<'py>) -> Result<Option<Bound<'py, PyArray1<f64>>>> {
+        if self.tilts.is_empty() {
+            return Ok(None);
+        }
+        Ok(Some(arrays::vec1(py, self.tilts.clone())?))
     }
 
     /// Arrangements in the shard.
@@ -741,6 +793,16 @@ const COLUMNS: [&str; 6] = ["rank", "id", "singles", "exits", "n_feasible", "rat
 
 #[pymethods]
 impl PySearchResult {
+    /// Equilibrium mode: the mean θ* (degrees) over each row's feasible points, NaN where
+    /// it has none (``ranking.csv``'s ``mean_tilt_deg``, empty there); None in the other modes.
+    #[getter]
+    fn mean_tilt_deg<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
+        self.extra
+            .iter()
+            .find(|(k, _)| k == "mean_tilt_deg")
+            .map(|(_, v)| v.bind(py).clone())
+    }
+
     /// The column names, as in ``ranking.csv``.
     #[getter]
     fn columns(&self) -> Vec<String> {
@@ -812,6 +874,12 @@ impl PySearchResult {
         let exits = self.exits.bind(py).readonly();
         let (id, nf, ratio) = (id.as_array(), nf.as_array(), ratio.as_array());
         let (singles, exits) = (singles.as_array(), exits.as_array());
+        let extra_ro: Vec<_> = self
+            .extra
+            .iter()
+            .map(|(_, v)| v.bind(py).readonly())
+            .collect();
+        let extra: Vec<_> = extra_ro.iter().map(|v| v.as_array()).collect();
         let names = |row: numpy::ndarray::ArrayView1<'_, i16>, names: &[String]| -> Vec<String> {
             row.iter().map(|&k| names[k as usize].clone()).collect()
         };
@@ -832,11 +900,30 @@ impl PySearchResult {
                 .collect();
             let text = ranking_csv(&batch);
             // Each batch's text starts with the header: keep the first one only.
-            out.push_str(if start == 0 {
-                &text
+            let (header, body) = text.split_once('\n').unwrap_or((&text, ""));
+            if start == 0 {
+                out.push_str(header);
+                for (k, _) in &self.extra {
+                    out.push(',');
+                    out.push_str(k);
+                }
+                out.push('\n');
+            }
+            if extra.is_empty() {
+                out.push_str(body);
             } else {
-                text.split_once('\n').map_or("", |(_, rest)| rest)
-            });
+                // Further columns after `ratio`, as the CLI writes them (empty for NaN).
+                for (line, i) in body.lines().zip(start..end) {
+                    out.push_str(line);
+                    for col in &extra {
+                        out.push(',');
+                        if let Ok(v) = fmt_f64(col[i]) {
+                            out.push_str(&v);
+                        }
+                    }
+                    out.push('\n');
+                }
+            }
             start = end;
             if start >= id.len() {
                 break;
