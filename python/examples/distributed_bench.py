@@ -1,22 +1,26 @@
 """Overhead and scaling of cablespace.distributed on this machine (Dask LocalCluster).
 
 Runs the paper's reduced search (single anchors from R1, R6, R11: 120 960 arrangements,
-default 11³ grid unless --divisions) three ways, alternating them --repeat times:
+the config's 11³ grid unless --divisions) three ways, alternating them --repeat times:
 
 - ``robot.search(threads=2)``, the local reference;
 - ``distributed.search`` on a LocalCluster of 2 worker processes × 1 thread;
 - ``distributed.search`` on a LocalCluster of 1 worker process × 1 thread;
 
-checks that every result equals the local one, and prints the median wall times, the
-overhead (2 workers vs local), the scaling (1 worker vs 2) and the per-shard cost.
+checks that every result equals the local one, and prints for each the median wall time
+and the median CPU time (this process plus the workers, user + system), the overhead
+(2 workers against local) and the scaling (1 worker against 2), in wall time and in CPU
+time. On a machine shared with other jobs only the CPU figures mean something.
 
     python python/examples/distributed_bench.py --repeat 3
+    python python/examples/distributed_bench.py --repeat 1 --shards 168   # one chunk per shard
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib
+import resource
 import statistics
 import time
 from typing import Any
@@ -29,6 +33,17 @@ from cablespace import distributed
 REDUCED = ["R1", "R6", "R11"]
 
 
+def cpu_self() -> float:
+    r = resource.getrusage(resource.RUSAGE_SELF)
+    return r.ru_utime + r.ru_stime
+
+
+def cpu(client: Any) -> float:
+    """CPU seconds of this process and of the client's workers."""
+    workers: dict[str, float] = client.run(cpu_self) if client is not None else {}
+    return cpu_self() + sum(workers.values())
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--repeat", type=int, default=3, help="runs of each setting (median reported)")
@@ -36,56 +51,57 @@ def main() -> None:
     ap.add_argument("--shards", type=int, default=None, help="shards (default: 4 per worker thread)")
     args = ap.parse_args()
     dd: Any = importlib.import_module("dask.distributed")  # untyped
-    Client, LocalCluster = dd.Client, dd.LocalCluster
-
     robot = cablespace.Robot.preset("ls2n-psw")
     kw: dict[str, Any] = dict(single_candidates=REDUCED, divisions=args.divisions)
-    times: dict[str, list[float]] = {"local, 2 threads": [], "dask, 2 workers × 1": [], "dask, 1 worker × 1": []}
-    n_shards, tests = 1, 0
-    reference = None
+    names = ["local, 2 threads", "dask, 2 workers × 1", "dask, 1 worker × 1"]
+    wall: dict[str, list[float]] = {k: [] for k in names}
+    cpus: dict[str, list[float]] = {k: [] for k in names}
+    shards: dict[str, int] = {}
     clusters = {
-        "dask, 2 workers × 1": LocalCluster(
-            n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
+        names[1]: dd.LocalCluster(
+            n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=":0"
         ),
-        "dask, 1 worker × 1": LocalCluster(
-            n_workers=1, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
+        names[2]: dd.LocalCluster(
+            n_workers=1, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=":0"
         ),
     }
-    clients = {name: Client(c) for name, c in clusters.items()}
+    clients: dict[str, Any] = {name: dd.Client(c) for name, c in clusters.items()}
+    n_arrangements = 0
     try:
         for _ in range(args.repeat):
-            t0 = time.perf_counter()
+            c0, t0 = cpu(None), time.perf_counter()
             local = robot.search(threads=2, **kw)
-            times["local, 2 threads"].append(time.perf_counter() - t0)
-            reference = reference or local
+            wall[names[0]].append(time.perf_counter() - t0)
+            cpus[names[0]].append(cpu(None) - c0)
+            n_arrangements = local.n_arrangements
             for name, client in clients.items():
-                client.run(lambda: None)  # workers up
-                t0 = time.perf_counter()
+                c0, t0 = cpu(client), time.perf_counter()
                 res = distributed.search(robot, client, shards=args.shards, progress=False, **kw)
-                times[name].append(time.perf_counter() - t0)
+                wall[name].append(time.perf_counter() - t0)
+                cpus[name].append(cpu(client) - c0)
+                shards[name] = res.n_shards
                 assert np.array_equal(res.id, local.id) and np.array_equal(res.n_feasible, local.n_feasible)
-                if name.startswith("dask, 2"):
-                    n_shards = res.n_shards
-                    tests = res.tests
-            print({k: [round(x, 2) for x in v] for k, v in times.items()}, flush=True)
+            print("wall", {k: [round(x, 2) for x in v] for k, v in wall.items()}, flush=True)
+            print("cpu ", {k: [round(x, 2) for x in v] for k, v in cpus.items()}, flush=True)
     finally:
         for c in clients.values():
             c.close()
         for cl in clusters.values():
             cl.close()
-    med = {k: statistics.median(v) for k, v in times.items()}
-    assert reference is not None
-    for k, v in med.items():
-        print(f"{k:<22} {v:7.2f} s  ({reference.n_arrangements / v:,.0f} arrangements/s)")
-    loc, two, one = med["local, 2 threads"], med["dask, 2 workers × 1"], med["dask, 1 worker × 1"]
-    print(f"overhead, dask 2 workers vs local 2 threads: {100 * (two / loc - 1):+.1f} %")
-    print(f"scaling, dask 1 worker -> 2 workers: {one / two:.2f}x")
-    # Work per shard: the 2-worker runs' shard times are summed in the cluster's wall
-    # (2 workers busy), so the per-shard cost is ~ wall × 2 / shards.
-    per_shard = two * 2 / n_shards
+    w = {k: statistics.median(v) for k, v in wall.items()}
+    c = {k: statistics.median(v) for k, v in cpus.items()}
+    for k in names:
+        sh = f", {shards[k]} shards" if k in shards else ""
+        print(f"{k:<22} wall {w[k]:7.2f} s  cpu {c[k]:7.2f} s  ({n_arrangements / w[k]:,.0f} arrangements/s{sh})")
     print(
-        f"{n_shards} shards of {reference.n_arrangements // n_shards} arrangements: "
-        f"{per_shard:.2f} s of one core each; {tests / (two * 2):.3g} tests/s per core"
+        f"overhead, dask 2 workers vs local 2 threads: wall {100 * (w[names[1]] / w[names[0]] - 1):+.1f} %, "
+        f"cpu {100 * (c[names[1]] / c[names[0]] - 1):+.1f} %"
+    )
+    print(f"scaling, dask 1 worker -> 2 workers: wall {w[names[2]] / w[names[1]]:.2f}x")
+    n = shards[names[1]]
+    print(
+        f"per shard ({n} shards of ~{n_arrangements // n} arrangements): "
+        f"{c[names[1]] / n:.3f} CPU s; per arrangement {1e3 * c[names[1]] / n_arrangements:.3f} CPU ms"
     )
 
 

@@ -46,7 +46,7 @@ def client() -> Iterator[Any]:
         threads_per_worker=1,
         processes=True,
         host="127.0.0.1",
-        dashboard_address=None,
+        dashboard_address=":0",  # a free port: never a "port in use" warning
     )
     c = dask_distributed.Client(cluster)
     try:
