@@ -23,21 +23,26 @@ workspace), whatever the number of shards, workers or threads.
   720 arrangements): the work balances, and a lost worker costs only its shards, which the
   scheduler runs again elsewhere (the result is the same: a shard is a pure function of the
   plan).
-- **Threads.** Each task runs the search on ``threads`` threads (default 1). Either one
-  worker process per core with one thread each and ``threads=1`` (Dask's
-  ``LocalCluster(n_workers=cores, threads_per_worker=1)``, Ray's default of one CPU per
-  task), or one worker process per machine with as many worker threads as cores, still with
-  ``threads=1``: the search releases the GIL, so the worker's threads run shards in
-  parallel. ``threads=k`` with a worker of fewer threads than cores suits machines where one
-  process per machine is wanted and tasks are few; ``threads`` above the cores a task owns
-  only oversubscribes them. Each search thread keeps certificate pools of 16 certificates
-  per grid point (13 MB for the default grid): a task warms them up on its first chunks, so
-  shards should hold tens of chunks (the default does for the default robot on up to ~16
-  worker threads; above that, pass fewer ``shards``).
+- **Threads.** Each task runs the search on ``threads`` threads (default 1). Run one worker
+  process per core with one thread each (Dask's ``LocalCluster(n_workers=cores,
+  threads_per_worker=1)``, ``dask worker ADDRESS --nworkers CORES --nthreads 1``; Ray's
+  one CPU per task): a lost process loses one shard. Or one worker process per machine
+  with as many worker threads as cores, still with ``threads=1``: the search releases the
+  GIL, so the threads of one process run shards in parallel with a single interpreter per
+  machine (less memory), and a lost process loses all its running shards. ``threads=None``
+  (all cores of the machine in one search) suits one single-threaded worker per machine.
+  More search threads than a task's cores only oversubscribe them.
+- **Shard size.** In hybrid and platform modes a task starts with empty certificate pools
+  (16 certificates per grid point and thread); warming them up costs about 11 ms per shard
+  on the default grid (measured: one-chunk shards cost +9.5 % CPU over one shard), so keep
+  shards of ten chunks or more there. In equilibrium mode a chunk is minutes of work and
+  one chunk per shard is fine.
 - **Faults.** A task that raises (a solver with no verdict, a bad plan) re-raises its
   exception here, with its own type (``ConfigError``, ``ValueError``, ``RuntimeError``),
-  not a wrapper. Ctrl-C (or any exception) cancels the remaining tasks: those not started
-  never run, those running finish their shard.
+  not a wrapper. A shard whose workers keep dying is given up by Dask after
+  ``distributed.scheduler.allowed-failures`` deaths (3), with Dask's ``KilledWorker``.
+  Ctrl-C (or any exception) cancels the remaining tasks: those not started never run, those
+  running finish their shard.
 - **Progress.** ``progress=True`` shows a tqdm bar (if tqdm is installed) counting
   arrangements and shards as shards complete; a callable gets ``(done, total)``
   arrangements after each shard.
