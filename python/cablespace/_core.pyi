@@ -15,6 +15,7 @@ __all__ = [
     "SearchResult",
     "SearchPlan",
     "ShardResult",
+    "TrajectoryResult",
     "FeasibilityResult",
     "feasible",
     "algorithms",
