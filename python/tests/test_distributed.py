@@ -239,3 +239,20 @@ def test_ray_task_errors_keep_their_type(ray_cluster: Any, robot: Robot) -> None
     assert type(e.value) is ValueError
     part = distributed._ray_get(task.remote(plan, 0, 1))
     assert part.shard == "0/1" and len(part) == 1
+
+
+def test_ray_ctrl_c_cancels_the_tasks(ray_cluster: Any, robot: Robot) -> None:
+    if threading.current_thread() is not threading.main_thread():
+        pytest.skip("signals are delivered to the main thread only")
+    timer = threading.Timer(0.5, lambda: os.kill(os.getpid(), signal.SIGINT))
+    t0 = time.monotonic()
+    timer.start()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            distributed.ray_search(robot, shards=64, divisions=3, progress=False)
+    finally:
+        timer.cancel()
+    assert time.monotonic() - t0 < 0.5 + 1.5
+    # The cluster is usable afterwards (the cancelled tasks do not hold it).
+    res = distributed.ray_search(robot, shards=2, top=3, divisions=0, single_candidates=REDUCED, progress=False)
+    np.testing.assert_array_equal(res.id, robot.search(3, divisions=0, single_candidates=REDUCED).id)
