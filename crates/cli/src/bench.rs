@@ -121,7 +121,8 @@ fn feasibility(
         return Err(Failure::input("--samples: must be at least 1"));
     }
     let robot = load_robot(config)?;
-    let (mode, grid, _, tol) = resolve(&robot, eval_args)?;
+    let s = resolve(&robot, eval_args, Default::default())?;
+    let (mode, grid, tol) = (s.mode, s.grid, s.tol);
     let eval = Evaluator::new(&robot, mode, &grid, tol);
     let total = robot.arrangements().count();
     let n_arr = samples.div_ceil(grid.len()).max(1);

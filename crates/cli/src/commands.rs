@@ -1,11 +1,13 @@
 //! The commands other than `bench`.
 
-use crate::{CmdResult, ConfigArgs, EvalArgs, Failure};
-use cablespace_feasibility::{DEFAULT_ALGORITHM, by_name};
-use cablespace_model::{Grid, Mode, Override, PRESETS, Robot, parse_divisions, preset_text};
+use crate::{CmdResult, ConfigArgs, EvalArgs, Failure, Format};
+use cablespace_feasibility::by_name;
+use cablespace_model::{Mode, Override, PRESETS, Robot, preset_text};
 use cablespace_output::atomic::write_atomic;
 use cablespace_output::csv::fmt_f64;
-use cablespace_search::files::{self, FilesError, ResultsContext, RunKey};
+use cablespace_search::files::summary::Best;
+use cablespace_search::files::{self, FilesError, ResultsContext, RunKey, Summary};
+use cablespace_search::settings::{self, Requested, RunSettings};
 use cablespace_search::{Evaluator, SearchOptions, SearchState, Shard};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -24,18 +26,18 @@ pub struct SearchArgs {
     pub eval: EvalArgs,
     /// Keep the K best arrangements only (exact: the same rows as the head of the full
     /// ranking); arrangements that can no longer enter the top K stop early.
-    #[arg(long, value_name = "K")]
-    pub top: Option<String>,
+    #[arg(long, value_name = "K", value_parser = settings::parse_positive)]
+    pub top: Option<usize>,
     /// Results directory.
     #[arg(long, short = 'o', value_name = "DIR", default_value = "results")]
     pub out: PathBuf,
     /// Worker threads (default: all cores). Results do not depend on it.
-    #[arg(long, value_name = "N")]
-    pub threads: Option<String>,
+    #[arg(long, value_name = "N", value_parser = settings::parse_positive)]
+    pub threads: Option<usize>,
     /// Evaluate a deterministic 1/N of the arrangements (I from 0 to N−1); combine the N
     /// directories with `cablespace merge`.
-    #[arg(long, value_name = "I/N")]
-    pub shard: Option<String>,
+    #[arg(long, value_name = "I/N", value_parser = settings::parse_shard)]
+    pub shard: Option<Shard>,
     /// Continue the interrupted search whose checkpoint is in DIR (same inputs required).
     #[arg(long)]
     pub resume: bool,
@@ -43,8 +45,12 @@ pub struct SearchArgs {
     #[arg(long, short = 'q')]
     pub quiet: bool,
     /// Seconds between checkpoints.
-    #[arg(long, value_name = "S", default_value_t = 10.0)]
-    pub checkpoint_every: f64,
+    #[arg(long, value_name = "S", default_value = "10", value_parser = parse_seconds,
+          allow_hyphen_values = true)]
+    pub checkpoint_every: Duration,
+    /// Test hook: stop as Ctrl-C does once N chunks of this run are complete.
+    #[arg(long, value_name = "N", hide = true)]
+    pub stop_after_chunks: Option<u64>,
     /// Also write a Foxglove scene per arrangement of the top K (at log time = rank, s).
     #[arg(long, value_name = "FILE")]
     pub mcap: Option<PathBuf>,
@@ -73,43 +79,34 @@ pub(crate) fn load_robot(args: &ConfigArgs) -> Result<Robot, Failure> {
     }
 }
 
-/// Mode, grid, algorithm name, tolerance from the flags and the config.
-pub(crate) fn resolve(robot: &Robot, e: &EvalArgs) -> Result<(Mode, Grid, String, f64), Failure> {
-    let mode = match &e.mode {
-        Some(m) => m
-            .parse::<Mode>()
-            .map_err(|m| Failure::input(format!("--mode: {m}")))?,
-        None => robot.workspace.mode,
-    };
-    let mut grid = robot.workspace.grid.clone();
-    if let Some(d) = &e.divisions {
-        let div = parse_divisions(d).map_err(|m| Failure::input(format!("--divisions: {m}")))?;
-        grid = Grid::new(grid.min, grid.max, div)
-            .map_err(|m| Failure::input(format!("--divisions: {m}")))?;
+/// A positive number of seconds that a `Duration` holds.
+fn parse_seconds(s: &str) -> Result<Duration, String> {
+    let x: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{s}` is not a number of seconds"))?;
+    if !(x.is_finite() && x > 0.0) {
+        return Err(format!("must be a positive number of seconds, got {s}"));
     }
-    let algorithm = if mode == Mode::Equilibrium {
-        let name = e
-            .algorithm
-            .clone()
-            .unwrap_or_else(|| cablespace_equilibrium::DEFAULT_SOLVER.to_string());
-        cablespace_equilibrium::solver_by_name(&name)
-            .map_err(|err| Failure::input(format!("--algorithm: {err}")))?;
-        name
-    } else {
-        let name = e
-            .algorithm
-            .clone()
-            .unwrap_or_else(|| DEFAULT_ALGORITHM.to_string());
-        by_name(&name).map_err(|err| Failure::input(format!("--algorithm: {err}")))?;
-        name
-    };
-    if !(e.tol.is_finite() && e.tol >= 0.0) {
-        return Err(Failure::input(format!(
-            "--tol: must be a finite number ≥ 0, got {}",
-            e.tol
-        )));
+    Duration::try_from_secs_f64(x).map_err(|_| format!("{s} is too large a number of seconds"))
+}
+
+/// The run settings of `e` (and of the search flags `extra`) for `robot`, checked in
+/// [`cablespace_search::settings`]; an error names the flag.
+pub(crate) fn resolve(
+    robot: &Robot,
+    e: &EvalArgs,
+    extra: Requested,
+) -> Result<RunSettings, Failure> {
+    Requested {
+        mode: e.mode,
+        divisions: e.divisions,
+        algorithm: e.algorithm.clone(),
+        tol: Some(e.tol),
+        ..extra
     }
-    Ok((mode, grid, algorithm, e.tol))
+    .resolve(robot)
+    .map_err(|err| Failure::input(format!("{}: {}", err.setting.flag(), err.message)))
 }
 
 pub(crate) fn parse_id(robot: &Robot, s: &str) -> Result<u64, Failure> {
@@ -126,15 +123,6 @@ pub(crate) fn parse_id(robot: &Robot, s: &str) -> Result<u64, Failure> {
         )));
     }
     Ok(id)
-}
-
-fn positive_usize(flag: &str, s: &str) -> Result<usize, Failure> {
-    match s.trim().parse::<usize>() {
-        Ok(0) | Err(_) => Err(Failure::input(format!(
-            "{flag}: `{s}` is not a positive integer"
-        ))),
-        Ok(k) => Ok(k),
-    }
 }
 
 pub fn preset(name: Option<&str>) -> CmdResult {
@@ -232,13 +220,19 @@ pub fn workspace(
     id: &str,
     args: &ConfigArgs,
     eval_args: &EvalArgs,
-    format: &str,
+    format: Format,
     out: Option<&Path>,
     mcap: Option<&Path>,
 ) -> CmdResult {
     let robot = load_robot(args)?;
     let id = parse_id(&robot, id)?;
-    let (mode, grid, algorithm, tol) = resolve(&robot, eval_args)?;
+    let RunSettings {
+        mode,
+        grid,
+        algorithm,
+        tol,
+        ..
+    } = resolve(&robot, eval_args, Requested::default())?;
     let eval = Evaluator::new(&robot, mode, &grid, tol);
     let arr = robot.arrangement(id).map_err(Failure::input)?;
     if mode == Mode::Equilibrium {
@@ -248,7 +242,7 @@ pub fn workspace(
     let ws = cablespace_search::workspace(&eval, &arr, algo.as_mut())
         .map_err(|e| Failure::runtime(format!("arrangement {id}: {e}")))?;
     let text = match format {
-        "json" => {
+        Format::Json => {
             let rows: Vec<_> = ws
                 .points
                 .iter()
@@ -267,7 +261,7 @@ pub fn workspace(
             });
             serde_json::to_string_pretty(&v).expect("json") + "\n"
         }
-        _ => {
+        Format::Csv => {
             let mut s = String::with_capacity(ws.points.len() * 48);
             s.push_str(cablespace_output::csv::WORKSPACE_HEADER);
             s.push('\n');
@@ -314,7 +308,7 @@ fn tilt_workspace(
     eval: &Evaluator,
     arr: &cablespace_model::Arrangement,
     algorithm: &str,
-    format: &str,
+    format: Format,
     out: Option<&Path>,
     mcap: Option<&Path>,
 ) -> CmdResult {
@@ -326,7 +320,7 @@ fn tilt_workspace(
         .map_err(|e| Failure::runtime(format!("arrangement {id}, {e}")))?;
     let n = robot.cable_count();
     let text = match format {
-        "json" => {
+        Format::Json => {
             let rows: Vec<_> = ws
                 .points
                 .iter()
@@ -343,7 +337,7 @@ fn tilt_workspace(
             });
             serde_json::to_string_pretty(&v).expect("json") + "\n"
         }
-        _ => cablespace_search::tilt::tilt_workspace_csv(&ws, &robot.cable_names()),
+        Format::Csv => cablespace_search::tilt::tilt_workspace_csv(&ws, &robot.cable_names()),
     };
     match out {
         Some(path) => write_atomic(path, text.as_bytes())
@@ -392,28 +386,24 @@ fn files_err(e: FilesError) -> Failure {
 
 pub fn search(a: &SearchArgs) -> CmdResult {
     let robot = load_robot(&a.config)?;
-    let (mode, grid, algorithm, tol) = resolve(&robot, &a.eval)?;
-    let top = a
-        .top
-        .as_deref()
-        .map(|s| positive_usize("--top", s))
-        .transpose()?;
-    let threads = a
-        .threads
-        .as_deref()
-        .map(|s| positive_usize("--threads", s))
-        .transpose()?;
-    let shard: Shard = match &a.shard {
-        Some(s) => s
-            .parse()
-            .map_err(|m| Failure::input(format!("--shard: {m}")))?,
-        None => Shard::default(),
-    };
-    if !(a.checkpoint_every.is_finite() && a.checkpoint_every > 0.0) {
-        return Err(Failure::input(
-            "--checkpoint-every: must be a positive number of seconds",
-        ));
-    }
+    let RunSettings {
+        mode,
+        grid,
+        algorithm,
+        tol,
+        threads,
+        top,
+        shard,
+    } = resolve(
+        &robot,
+        &a.eval,
+        Requested {
+            threads: a.threads,
+            top: a.top,
+            shard: a.shard,
+            ..Requested::default()
+        },
+    )?;
     let eval = Evaluator::new(&robot, mode, &grid, tol);
     let key = RunKey::new(&eval, &algorithm, top);
     let hash = key.hash();
@@ -471,8 +461,8 @@ pub fn search(a: &SearchArgs) -> CmdResult {
         algorithm: algorithm.clone(),
         top,
         threads,
-        checkpoint_every: Duration::try_from_secs_f64(a.checkpoint_every)
-            .map_err(|_| Failure::input("--checkpoint-every: too large a number of seconds"))?,
+        checkpoint_every: a.checkpoint_every,
+        stop_after_chunks: a.stop_after_chunks,
     };
     let ckpt_path = a.out.join(files::CHECKPOINT);
     let mut ckpt_error: Option<FilesError> = None;
@@ -539,25 +529,41 @@ pub fn search(a: &SearchArgs) -> CmdResult {
             cablespace_search::ranking(&run.state, top.or(Some(crate::mcap_out::DEFAULT_MCAP_TOP)));
         crate::mcap_out::write_search_scenes(path, &eval, &algorithm, &ranked)?;
     }
-    let tps = summary["tests_per_second"].as_f64().unwrap_or(0.0);
     eprintln!(
         "done in {:.1} s ({:.3e} tests/s, {} threads); {} — results in {}",
         run.wall,
-        tps,
+        summary.tests_per_second,
         run.threads,
-        files::final_line(&summary),
+        best_line(summary.best.as_ref()),
         a.out.display()
     );
     Ok(())
 }
 
 pub fn merge(out: &Path, dirs: &[PathBuf]) -> CmdResult {
-    let summary = files::merge(out, dirs).map_err(files_err)?;
+    let merged = files::merge(out, dirs).map_err(files_err)?;
+    let summary: Summary = serde_json::from_value(merged)
+        .map_err(|e| Failure::runtime(format!("the merged {}: {e}", files::SUMMARY)))?;
     eprintln!(
         "merged {} shards into {}: {}",
         dirs.len(),
         out.display(),
-        files::final_line(&summary)
+        best_line(summary.best.as_ref())
     );
     Ok(())
+}
+
+/// The end of the line that reports a finished search or merge: its best arrangement.
+fn best_line(best: Option<&Best>) -> String {
+    match best {
+        Some(b) => format!(
+            "best arrangement {} (singles {}; exits {}): N_S = {}, R_S = {:.4}",
+            b.id,
+            b.singles.join(" "),
+            b.exits.join(" "),
+            b.n_feasible,
+            b.ratio
+        ),
+        None => "no arrangement ranked".to_string(),
+    }
 }

@@ -10,7 +10,9 @@ mod commands;
 mod mcap_out;
 mod trajectory_cmd;
 
-use clap::{Args, Parser, Subcommand};
+use cablespace_model::Mode;
+use cablespace_search::settings;
+use clap::{Args, Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
 
 /// A failure with its exit code.
@@ -98,12 +100,13 @@ pub struct EvalArgs {
     /// plate hangs on 5 effective cables and tilts until it balances; a point counts when
     /// some stable equilibrium with tensions in bounds has a tilt ≤ workspace.tilt_max_deg).
     /// Default: the config's workspace.mode.
-    #[arg(long, value_name = "MODE")]
-    pub mode: Option<String>,
+    #[arg(long, value_name = "MODE", value_parser = settings::parse_mode)]
+    pub mode: Option<Mode>,
     /// Grid divisions: N (all axes) or NX,NY,NZ; (n_x+1)(n_y+1)(n_z+1) points, ends
     /// included; 0 on an axis gives a single layer at workspace.min. Default: the config's.
-    #[arg(long, value_name = "N|NX,NY,NZ", allow_hyphen_values = true)]
-    pub divisions: Option<String>,
+    #[arg(long, value_name = "N|NX,NY,NZ", allow_hyphen_values = true,
+          value_parser = settings::parse_divisions)]
+    pub divisions: Option<[u32; 3]>,
     /// Feasibility algorithm (see `cablespace bench feasibility`); `reference` is the clarabel
     /// LP. Default: the fastest exact one. In equilibrium mode: `screen-sqp` (default: sound
     /// screen, SQP, coarse global scan) or `reference` (dense global scan of the tilt ball).
@@ -112,8 +115,18 @@ pub struct EvalArgs {
     /// Boundary tolerance on the margin s* (N): points with |s*| below it are boundary
     /// points, where two exact algorithms may disagree. A point counts as feasible when
     /// s* > −tol.
-    #[arg(long, value_name = "NEWTONS", default_value_t = cablespace_feasibility::DEFAULT_TOL)]
+    #[arg(long, value_name = "NEWTONS", default_value_t = cablespace_feasibility::DEFAULT_TOL,
+          value_parser = settings::parse_tol, allow_hyphen_values = true)]
     pub tol: f64,
+}
+
+/// The output format of `workspace`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Format {
+    /// `x,y,z,feasible,margin`, one row per grid point.
+    Csv,
+    /// One JSON object with the points.
+    Json,
 }
 
 #[derive(Debug, Subcommand)]
@@ -149,8 +162,8 @@ enum Command {
         #[command(flatten)]
         eval: EvalArgs,
         /// Output format: csv (header x,y,z,feasible,margin) or json.
-        #[arg(long, default_value = "csv", value_parser = ["csv", "json"])]
-        format: String,
+        #[arg(long, value_enum, default_value_t = Format::Csv)]
+        format: Format,
         /// Write to FILE (atomically) instead of stdout.
         #[arg(long, short = 'o', value_name = "FILE")]
         out: Option<PathBuf>,
@@ -213,14 +226,7 @@ fn dispatch(cli: Cli) -> CmdResult {
             format,
             out,
             mcap,
-        } => commands::workspace(
-            &id,
-            &config,
-            &eval,
-            &format,
-            out.as_deref(),
-            mcap.as_deref(),
-        ),
+        } => commands::workspace(&id, &config, &eval, format, out.as_deref(), mcap.as_deref()),
         Command::Search(args) => commands::search(&args),
         Command::Merge { out, dirs } => commands::merge(&out, &dirs),
         Command::Bench(b) => bench::run(b),

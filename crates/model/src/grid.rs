@@ -25,12 +25,19 @@ impl Grid {
             max,
             divisions,
         };
-        let n = g.len_u64();
-        if n > MAX_GRID_POINTS {
-            return Err(format!(
-                "{:?} divisions give {n} grid points; at most {MAX_GRID_POINTS} are supported",
-                divisions
-            ));
+        // Checked: (2^32)^3 points would wrap a u64 to 0.
+        let n = divisions
+            .iter()
+            .try_fold(1u64, |n, &d| n.checked_mul(d as u64 + 1));
+        match n {
+            Some(n) if n <= MAX_GRID_POINTS => {}
+            _ => {
+                return Err(format!(
+                    "{divisions:?} divisions give {} grid points; at most {MAX_GRID_POINTS} are \
+                     supported",
+                    n.map_or_else(|| "more than 2^64".to_string(), |n| n.to_string())
+                ));
+            }
         }
         Ok(g)
     }

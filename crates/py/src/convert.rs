@@ -1,19 +1,25 @@
-//! Python arguments to engine values: modes, grids, algorithm names, `--set` values.
+//! Python arguments to engine values: modes, divisions, algorithm names, `--set` values;
+//! the run settings are checked in [`cablespace_search::settings`], as the CLI's are.
 
 use crate::error::{Error, Result};
-use cablespace_feasibility::{DEFAULT_ALGORITHM, by_name};
-use cablespace_model::{Grid, Mode, Robot, parse_divisions};
+use cablespace_feasibility::DEFAULT_ALGORITHM;
+use cablespace_model::{Mode, Robot};
+use cablespace_search::settings::{self, Requested, RunSettings};
 use pyo3::prelude::*;
 use pyo3::types::{PyList, PyString, PyTuple};
 
-/// `mode`: `None` (the config's), `"hybrid"` or `"platform"`.
-pub fn mode(robot: &Robot, mode: Option<&str>) -> Result<Mode> {
-    match mode {
-        None => Ok(robot.workspace.mode),
-        Some(m) => m
-            .parse::<Mode>()
-            .map_err(|e| Error::value(format!("mode: {e}"))),
-    }
+/// `mode`: `None` (the config's), `"hybrid"`, `"platform"` or `"equilibrium"`.
+pub fn mode(mode: Option<&str>) -> Result<Option<Mode>> {
+    mode.map(|m| settings::parse_mode(m).map_err(|e| Error::value(format!("mode: {e}"))))
+        .transpose()
+}
+
+/// The run settings of a call, checked in [`cablespace_search::settings`] (as the CLI's
+/// flags are); an error names the argument.
+pub fn settings(robot: &Robot, requested: Requested) -> Result<RunSettings> {
+    requested
+        .resolve(robot)
+        .map_err(|e| Error::value(e.to_string()))
 }
 
 /// `divisions`: `None` (the config's), an int N, a string `"N"` / `"NX,NY,NZ"`, or a
@@ -33,7 +39,7 @@ pub fn divisions(obj: Option<&Bound<'_, PyAny>>) -> Result<Option<[u32; 3]>> {
     };
     if let Ok(s) = obj.downcast::<PyString>() {
         let s = s.to_cow()?;
-        return parse_divisions(&s)
+        return settings::parse_divisions(&s)
             .map(Some)
             .map_err(|m| Error::value(format!("divisions: {m}")));
     }
@@ -54,56 +60,21 @@ pub fn divisions(obj: Option<&Bound<'_, PyAny>>) -> Result<Option<[u32; 3]>> {
     }
 }
 
-/// The config's grid box with `divisions` (or the config's grid).
-pub fn grid(robot: &Robot, div: Option<[u32; 3]>) -> Result<Grid> {
-    let g = &robot.workspace.grid;
-    match div {
-        None => Ok(g.clone()),
-        Some(d) => Grid::new(g.min, g.max, d).map_err(|m| Error::value(format!("divisions: {m}"))),
-    }
-}
-
 /// The algorithm name (default [`DEFAULT_ALGORITHM`]), checked against the registry.
 pub fn algorithm(name: Option<&str>) -> Result<String> {
-    let name = name.unwrap_or(DEFAULT_ALGORITHM);
-    by_name(name).map_err(|e| Error::value(format!("algorithm: {e}")))?;
-    Ok(name.to_string())
-}
-
-/// The algorithm name for `mode`: in equilibrium mode a tilt solver (default
-/// `cablespace_equilibrium::DEFAULT_SOLVER`), else a feasibility algorithm ([`algorithm`]).
-pub fn algorithm_for(mode: Mode, name: Option<&str>) -> Result<String> {
-    if mode != Mode::Equilibrium {
-        return algorithm(name);
-    }
-    let name = name.unwrap_or(cablespace_equilibrium::DEFAULT_SOLVER);
-    cablespace_equilibrium::solver_by_name(name)
-        .map_err(|e| Error::value(format!("algorithm: {e}")))?;
-    Ok(name.to_string())
+    settings::parse_algorithm(name.unwrap_or(DEFAULT_ALGORITHM))
+        .map_err(|e| Error::value(format!("algorithm: {e}")))
 }
 
 /// A tolerance: finite and ≥ 0.
 pub fn tol(tol: f64) -> Result<f64> {
-    if tol.is_finite() && tol >= 0.0 {
-        Ok(tol)
-    } else {
-        Err(Error::value(format!(
-            "tol: must be a finite number ≥ 0, got {tol}"
-        )))
-    }
+    settings::check_tol(tol).map_err(|e| Error::value(format!("tol: {e}")))
 }
 
 /// A positive count (`top`, `threads`).
 pub fn positive(name: &str, v: Option<i64>) -> Result<Option<usize>> {
-    match v {
-        None => Ok(None),
-        Some(k) if k >= 1 => usize::try_from(k)
-            .map(Some)
-            .map_err(|_| Error::value(format!("{name}: {k} is too large"))),
-        Some(k) => Err(Error::value(format!(
-            "{name}: must be a positive integer, got {k}"
-        ))),
-    }
+    v.map(|k| settings::check_positive(k).map_err(|e| Error::value(format!("{name}: {e}"))))
+        .transpose()
 }
 
 /// A TOML string literal.

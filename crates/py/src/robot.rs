@@ -7,6 +7,7 @@ use crate::search::{PySearchPlan, PySearchResult, SearchArgs, check_progress};
 use cablespace_feasibility::{DEFAULT_TOL, by_name};
 use cablespace_model::{Mode, Override, PRESETS, Robot, Role};
 use cablespace_search::Evaluator;
+use cablespace_search::settings::{Requested, RunSettings};
 use nalgebra::Vector3;
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
@@ -268,10 +269,22 @@ impl PyRobot {
         tol: f64,
     ) -> Result<PyWorkspace> {
         let arr = self.decode(id)?;
-        let mode = convert::mode(&self.robot, mode)?;
-        let grid = convert::grid(&self.robot, convert::divisions(divisions)?)?;
-        let algorithm = convert::algorithm_for(mode, algorithm)?;
-        let tol = convert::tol(tol)?;
+        let RunSettings {
+            mode,
+            grid,
+            algorithm,
+            tol,
+            ..
+        } = convert::settings(
+            &self.robot,
+            Requested {
+                mode: convert::mode(mode)?,
+                divisions: convert::divisions(divisions)?,
+                algorithm: algorithm.map(str::to_string),
+                tol: Some(tol),
+                ..Requested::default()
+            },
+        )?;
         if mode == Mode::Equilibrium {
             cablespace_equilibrium::Setup::new(&self.robot, &arr)
                 .map_err(|e| Error::value(format!("mode: {e}")))?;
@@ -330,7 +343,7 @@ impl PyRobot {
     ) -> Result<Bound<'py, PyDict>> {
         let arr = self.decode(id)?;
         let p = crate::robot::point(point)?;
-        let mode = convert::mode(&self.robot, mode)?;
+        let mode = convert::mode(mode)?.unwrap_or(self.robot.workspace.mode);
         let (w_tp, w_sw) = self.columns(&arr, &p)?;
         let n = w_tp.len();
         let r = &self.robot;
@@ -492,15 +505,18 @@ impl PyRobot {
                 Arc::new(self.robot.with_overrides(&[o])?)
             }
         };
-        let mode = convert::mode(&robot, mode)?;
-        Ok(SearchArgs {
-            mode,
-            grid: convert::grid(&robot, convert::divisions(divisions)?)?,
-            algorithm: convert::algorithm_for(mode, algorithm)?,
-            tol: convert::tol(tol)?,
-            top: convert::positive("top", top)?,
-            robot,
-        })
+        let s = convert::settings(
+            &robot,
+            Requested {
+                mode: convert::mode(mode)?,
+                divisions: convert::divisions(divisions)?,
+                algorithm: algorithm.map(str::to_string),
+                tol: Some(tol),
+                top: convert::positive("top", top)?,
+                ..Requested::default()
+            },
+        )?;
+        Ok(SearchArgs::new(robot, s))
     }
 
     /// W_TP and W_SW columns of `arr` at `p`.

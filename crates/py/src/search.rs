@@ -15,6 +15,7 @@ use cablespace_output::csv::fmt_f64;
 use cablespace_search::files::{RankingRow, RunKey, best_workspace, ranking_csv};
 use cablespace_search::merge::{MergeError, Totals, check_split, merge_rows};
 use cablespace_search::search::chunk_len;
+use cablespace_search::settings::{Requested, RunSettings};
 use cablespace_search::{Evaluator, Hooks, Progress, SearchOptions, SearchState, Shard};
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::prelude::*;
@@ -32,6 +33,21 @@ pub struct SearchArgs {
     pub algorithm: String,
     pub tol: f64,
     pub top: Option<usize>,
+}
+
+impl SearchArgs {
+    /// The inputs of a search of `robot` with the checked settings `s` (threads and shard
+    /// are not part of a plan).
+    pub fn new(robot: Arc<Robot>, s: RunSettings) -> SearchArgs {
+        SearchArgs {
+            robot,
+            mode: s.mode,
+            grid: s.grid,
+            algorithm: s.algorithm,
+            tol: s.tol,
+            top: s.top,
+        }
+    }
 }
 
 /// The checked inputs of one search: the robot (its single candidates applied), mode, grid,
@@ -84,6 +100,7 @@ impl PySearchPlan {
             threads,
             // No checkpoint files from Python: the hook below ignores them.
             checkpoint_every: Duration::from_secs(3600),
+            stop_after_chunks: None,
         };
         let eval = Arc::clone(&self.eval);
         let (total, chunk, top) = (self.total, self.chunk, self.top);
@@ -324,15 +341,18 @@ impl PySearchPlan {
         top: Option<i64>,
     ) -> Result<PySearchPlan> {
         let robot = Arc::new(Robot::from_toml(config)?);
-        let mode = crate::convert::mode(&robot, Some(mode))?;
-        Ok(PySearchPlan::new(SearchArgs {
-            mode,
-            grid: crate::convert::grid(&robot, Some([divisions.0, divisions.1, divisions.2]))?,
-            algorithm: crate::convert::algorithm_for(mode, Some(algorithm))?,
-            tol: crate::convert::tol(tol)?,
-            top: crate::convert::positive("top", top)?,
-            robot,
-        }))
+        let s = crate::convert::settings(
+            &robot,
+            Requested {
+                mode: crate::convert::mode(Some(mode))?,
+                divisions: Some([divisions.0, divisions.1, divisions.2]),
+                algorithm: Some(algorithm.to_string()),
+                tol: Some(tol),
+                top: crate::convert::positive("top", top)?,
+                ..Requested::default()
+            },
+        )?;
+        Ok(PySearchPlan::new(SearchArgs::new(robot, s)))
     }
 
     fn __reduce__<'py>(slf: &Bound<'py, Self>) -> Result<Bound<'py, PyTuple>> {
@@ -483,12 +503,7 @@ impl PySearchPlan {
 }
 
 fn shard(index: u32, count: u32) -> Result<Shard> {
-    if count == 0 || index >= count {
-        return Err(Error::value(format!(
-            "shard {index}/{count}: expected 0 ≤ index < count"
-        )));
-    }
-    Ok(Shard { index, count })
+    cablespace_search::settings::check_shard(Shard { index, count }).map_err(Error::value)
 }
 
 /// `progress` must be callable.

@@ -8,6 +8,7 @@ pub mod eval;
 pub mod files;
 pub mod merge;
 pub mod search;
+pub mod settings;
 pub mod tilt;
 pub mod workspace;
 

@@ -225,6 +225,11 @@ pub struct SearchOptions {
     pub threads: Option<usize>,
     /// Seconds between checkpoints.
     pub checkpoint_every: Duration,
+    /// A test hook: cancel the run (as Ctrl-C does) once this many chunks of this run are
+    /// complete, so that tests interrupt a search at a known point instead of after a
+    /// sleep. With one thread exactly that many chunks are done; with more, the chunks
+    /// already under way when it fires may complete too. `None` in normal use.
+    pub stop_after_chunks: Option<u64>,
 }
 
 /// A snapshot for progress reports.
@@ -396,6 +401,16 @@ pub fn run(
     let tests = AtomicU64::new(0);
     let saved = AtomicU64::new(0);
     let completed_run = AtomicU64::new(0);
+    let chunks_run = AtomicU64::new(0);
+    let cancel_flag = hooks.cancel;
+    // Counts a completed chunk of this run; the test hook `stop_after_chunks` cancels the
+    // run after its N-th.
+    let count_chunk = || {
+        let n = chunks_run.fetch_add(1, Ordering::Relaxed) + 1;
+        if opts.stop_after_chunks.is_some_and(|k| n >= k) {
+            cancel_flag.store(true, Ordering::Relaxed);
+        }
+    };
     let stats = Mutex::new(Stats::default());
     let pool_stats = Mutex::new(BlockStats::default());
     let tilt_stats = Mutex::new(SolverStats::default());
@@ -492,6 +507,7 @@ pub fn run(
                         tests.fetch_add(local_tests, Ordering::Relaxed);
                         done[ci].store(true, Ordering::Release);
                         completed_run.fetch_add(ids.count() as u64, Ordering::Relaxed);
+                        count_chunk();
                         let s1 = solver.stats();
                         *tilt_stats.lock().unwrap() += s1 - s0;
                         s0 = s1;
@@ -561,6 +577,7 @@ pub fn run(
                     saved.fetch_add(local_saved, Ordering::Relaxed);
                     done[ci].store(true, Ordering::Release);
                     completed_run.fetch_add(evs.len() as u64, Ordering::Relaxed);
+                    count_chunk();
                     // Counters of completed chunks only.
                     *stats.lock().unwrap() += algo.stats() - s0;
                     *pool_stats.lock().unwrap() += scratch.stats - b0;

@@ -1,0 +1,201 @@
+//! `summary.json`, typed: [`Summary`] serialises to the file and reads it back.
+//!
+//! The file lists its keys in alphabetical order at every level (they were written from a
+//! JSON map first): [`Summary::to_json`] keeps that order whatever the order of the fields
+//! here. Fields added later should be `Option` with `#[serde(default)]` (written as `null`
+//! when absent, as `equilibrium_this_run` is) or also `skip_serializing_if =
+//! "Option::is_none"` (left out when absent), so that the summaries of older runs still read.
+
+use cablespace_model::Mode;
+use serde::{Deserialize, Serialize};
+
+/// The contents of `summary.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Summary {
+    /// `cablespace VERSION`.
+    pub tool: String,
+    /// The run's identity.
+    pub run: RunInfo,
+    /// Robot name.
+    pub robot: String,
+    /// The resolved config, TOML.
+    pub config_toml: String,
+    /// Mode.
+    pub mode: Mode,
+    /// The grid.
+    pub grid: GridInfo,
+    /// Algorithm name.
+    pub algorithm: String,
+    /// Boundary tolerance (N).
+    pub boundary_tolerance: f64,
+    /// `--top`.
+    pub top: Option<usize>,
+    /// Arrangement counts.
+    pub counts: Counts,
+    /// Wall time (s): of the run, summed over the runs a resumed search took.
+    pub wall_time_s: f64,
+    /// How `wall_time_s` was obtained, when it is not one run's (a merge: the sum over the
+    /// shards).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wall_time_note: Option<String>,
+    /// Worker threads of the last run.
+    pub threads: usize,
+    /// Feasibility tests made.
+    pub tests: u64,
+    /// `tests / wall_time_s` (0 without time).
+    pub tests_per_second: f64,
+    /// What pruning (`--top`) saved.
+    pub pruning: Pruning,
+    /// Algorithm and certificate-pool counters of the last run.
+    pub certificates_this_run: Certificates,
+    /// Tilt-solver counters of the last run in equilibrium mode (`null` in the others).
+    #[serde(default)]
+    pub equilibrium_this_run: Option<EquilibriumCounters>,
+    /// The R_S histogram of the evaluated arrangements.
+    pub histogram: Histogram,
+    /// The best arrangement, if any was ranked.
+    pub best: Option<Best>,
+}
+
+/// `run`: what guards `--resume` and `merge`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunInfo {
+    /// SHA-256 of the run key, hex.
+    pub hash: String,
+    /// The shard, `I/N` (`0/1` for a whole search or a merge).
+    pub shard: String,
+    /// The shard directories of a merge.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub merged_from: Option<Vec<String>>,
+}
+
+/// `grid`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GridInfo {
+    /// Box minimum (F0).
+    pub min: [f64; 3],
+    /// Box maximum (F0).
+    pub max: [f64; 3],
+    /// Divisions n_x, n_y, n_z.
+    pub divisions: [u32; 3],
+    /// Number of points.
+    pub points: usize,
+}
+
+/// `counts`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Counts {
+    /// N_CL.
+    pub arrangements_total: u64,
+    /// Arrangements of this shard.
+    pub arrangements_in_shard: u64,
+    /// Arrangements evaluated to the end.
+    pub evaluated: u64,
+    /// Arrangements stopped by `--top` pruning.
+    pub pruned: u64,
+    /// Rows of `ranking.csv`.
+    pub ranked: u64,
+}
+
+/// `pruning`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Pruning {
+    /// Arrangements × points.
+    pub tests_without_pruning: u64,
+    /// Tests made.
+    pub tests_made: u64,
+    /// `tests_without_pruning − tests_made`.
+    pub tests_saved: u64,
+    /// `tests_saved / tests_without_pruning`.
+    pub fraction_saved: f64,
+}
+
+/// `certificates_this_run`: the counters of `Stats` and `BlockStats`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Certificates {
+    /// Tests that reached the algorithm.
+    pub tests: u64,
+    /// Decided feasible by a warm start.
+    pub feasible_hits: u64,
+    /// Decided infeasible by a recent certificate.
+    pub infeasible_hits: u64,
+    /// Decided infeasible by a certificate of the same slot.
+    pub slot_hits: u64,
+    /// Full solves.
+    pub full_solves: u64,
+    /// Fallbacks to the reference.
+    pub fallbacks: u64,
+    /// Tests decided by a pooled certificate.
+    pub pool_hits: u64,
+    /// Certificates added to a pool.
+    pub pool_inserts: u64,
+}
+
+/// `equilibrium_this_run`: the counters of the tilt solver.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EquilibriumCounters {
+    /// θ_max (degrees).
+    pub tilt_max_deg: f64,
+    /// Points solved.
+    pub points: u64,
+    /// Points the sound screen proved infeasible.
+    pub screened: u64,
+    /// Points the local solver settled as feasible.
+    pub settled_by_local_solver: u64,
+    /// Points that needed the global scan.
+    pub global_scans: u64,
+    /// Evaluations of the pose.
+    pub pose_evaluations: u64,
+}
+
+/// `histogram`: R_S in 20 bins of width 0.05.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Histogram {
+    /// 0.05.
+    pub bin_width: f64,
+    /// `[lo, hi]` of each bin.
+    pub bins: Vec<[f64; 2]>,
+    /// Arrangements per bin.
+    pub counts: Vec<u64>,
+    /// What the histogram covers.
+    pub note: String,
+}
+
+/// `best`: the first row of the ranking.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Best {
+    /// Arrangement id.
+    pub id: u64,
+    /// Single anchors' names.
+    pub singles: Vec<String>,
+    /// Exit name of each cable, cable order.
+    pub exits: Vec<String>,
+    /// N_S.
+    pub n_feasible: u32,
+    /// R_S.
+    pub ratio: f64,
+    /// Boundary points of its workspace.
+    pub boundary_points: Option<usize>,
+    /// Equilibrium mode: the mean θ* (degrees) over its feasible points (`null` in the
+    /// other modes or without a feasible point).
+    #[serde(default)]
+    pub mean_tilt_deg: Option<f64>,
+    /// Equilibrium mode: the largest θ* (degrees) of its workspace.
+    #[serde(default)]
+    pub max_tilt_deg: Option<f64>,
+}
+
+impl Summary {
+    /// The text of `summary.json`: pretty JSON, keys in alphabetical order, a final line
+    /// break.
+    pub fn to_json(&self) -> String {
+        // Through a `serde_json::Value`, whose maps are sorted.
+        let v = serde_json::to_value(self).expect("a summary is serialisable");
+        serde_json::to_string_pretty(&v).expect("json") + "\n"
+    }
+
+    /// Reads the text of `summary.json`.
+    pub fn from_json(text: &str) -> Result<Summary, serde_json::Error> {
+        serde_json::from_str(text)
+    }
+}
