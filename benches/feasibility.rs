@@ -10,6 +10,12 @@
 //! A second group times the search path: work units evaluated as blocks with the per-point
 //! certificate pools (`search-path/{platform,hybrid}`).
 //!
+//! Before both, `search_heuristics` checks the speed figures that the search relies on
+//! but that are not correctness (the tests only check that pools and pruning are used):
+//! the per-point pools decide more than half of a block's tests, and `--top` pruning stops
+//! more than 600 of a block's 720 arrangements when the threshold is the block's 10th best.
+//! It panics when one of them regresses.
+//!
 //! `cargo bench --bench feasibility` (filter e.g. `-- platform/seidel2-reuse`).
 
 use cablespace::feasibility::testgen::Rng;
@@ -157,5 +163,92 @@ fn bench_search_path(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, bench_feasibility, bench_search_path);
+/// The speed figures of the search's blocks (see the crate doc), on the setups that
+/// `tests/workspace.rs` uses for the correctness of pools and pruning.
+fn search_heuristics() {
+    use cablespace::feasibility::{DEFAULT_ALGORITHM, by_name};
+    use cablespace::search::BlockScratch;
+    use cablespace::search::search::chunk_len;
+    use std::sync::atomic::AtomicU32;
+    let never = || false;
+    let with_divisions = |n: u32| {
+        Robot::preset("ls2n-psw")
+            .expect("preset ls2n-psw")
+            .with_overrides(&[format!("workspace.divisions=[{n}, {n}, {n}]")
+                .parse()
+                .expect("override")])
+            .expect("robot")
+    };
+    // Pools: blocks 3 (other anchors, fills the pools), 1677 and 1678 on 7×7×7 points.
+    let robot = with_divisions(6);
+    let chunk = chunk_len(&robot);
+    for mode in [Mode::Hybrid, Mode::Platform] {
+        let eval = Evaluator::new(&robot, mode, &robot.workspace.grid, DEFAULT_TOL);
+        let mut scratch = BlockScratch::new(&eval);
+        let mut algo = by_name(DEFAULT_ALGORITHM).expect("default algorithm");
+        let mut out = Vec::new();
+        for c in [3u64, 1677, 1678] {
+            let arrs: Vec<_> = (c * chunk..(c + 1) * chunk)
+                .map(|id| robot.arrangement(id).expect("arrangement"))
+                .collect();
+            let before = scratch.stats;
+            eval.evaluate_block(&arrs, algo.as_mut(), &mut scratch, None, &mut out, &never)
+                .expect("block");
+            let decided = scratch.stats.tests - before.tests;
+            let pool = scratch.stats.pool_hits - before.pool_hits;
+            eprintln!(
+                "search-heuristics/{mode}: block {c}: pools decided {pool} of {decided} tests ({:.1} %)",
+                100.0 * pool as f64 / decided as f64
+            );
+            assert!(
+                pool * 2 > decided,
+                "performance heuristic: {mode} block {c}: pools decided only {pool} of {decided}"
+            );
+        }
+    }
+    // Pruning: the block of ids 1,206,720..1,207,440 on 6×6×6 points, hybrid.
+    let robot = with_divisions(5);
+    let eval = Evaluator::new(&robot, Mode::Hybrid, &robot.workspace.grid, DEFAULT_TOL);
+    let arrs: Vec<_> = (1_206_720..1_207_440)
+        .map(|id| robot.arrangement(id).expect("arrangement"))
+        .collect();
+    let mut algo = by_name(DEFAULT_ALGORITHM).expect("default algorithm");
+    let mut scratch = BlockScratch::new(&eval);
+    let (mut full, mut pruned) = (Vec::new(), Vec::new());
+    eval.evaluate_block(&arrs, algo.as_mut(), &mut scratch, None, &mut full, &never)
+        .expect("block");
+    let mut sorted: Vec<u32> = full.iter().map(|e| e.n_feasible).collect();
+    sorted.sort_unstable();
+    let threshold = AtomicU32::new(sorted[sorted.len() - 10]);
+    eval.evaluate_block(
+        &arrs,
+        algo.as_mut(),
+        &mut scratch,
+        Some(&threshold),
+        &mut pruned,
+        &never,
+    )
+    .expect("block");
+    let n_pruned = pruned.iter().filter(|e| e.pruned).count();
+    eprintln!(
+        "search-heuristics/pruning: {n_pruned} of {} arrangements pruned",
+        arrs.len()
+    );
+    assert!(
+        n_pruned > 600,
+        "performance heuristic: pruning stopped only {n_pruned} of {} arrangements",
+        arrs.len()
+    );
+}
+
+fn bench_search_heuristics(_: &mut Criterion) {
+    search_heuristics();
+}
+
+criterion_group!(
+    benches,
+    bench_search_heuristics,
+    bench_feasibility,
+    bench_search_path
+);
 criterion_main!(benches);

@@ -118,54 +118,46 @@ fn interrupted_search_resumes_to_the_same_files() {
     let tmp = tempfile::tempdir().unwrap();
     let full = tmp.path().join("full");
     let part = tmp.path().join("part");
-    // Hybrid on 3×3×3 points: long enough to interrupt.
     let heavy = ["--mode", "hybrid", "--divisions", "2"];
     ok(search(&full, &heavy));
-    let mut args: Vec<String> = vec![
-        "search".into(),
-        "--quiet".into(),
-        "--out".into(),
-        part.to_str().unwrap().into(),
-    ];
-    args.extend(SMALL.iter().map(|s| s.to_string()));
-    args.extend(heavy.iter().map(|s| s.to_string()));
-    args.extend([
-        "--threads".into(),
-        "1".into(),
-        "--checkpoint-every".into(),
-        "0.2".into(),
-    ]);
-    let child = std::process::Command::new(env!("CARGO_BIN_EXE_cablespace"))
-        .args(&args)
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    std::thread::sleep(std::time::Duration::from_millis(700));
-    let _ = std::process::Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status();
-    let out = child.wait_with_output().unwrap();
-    if out.status.code() == Some(130) {
-        assert!(part.join("checkpoint.bin").exists());
-        assert!(!part.join("ranking.csv").exists());
-        assert!(String::from_utf8_lossy(&out.stderr).contains("--resume"));
-        // Without --resume the directory is refused; with another config too.
-        let o = search(&part, &heavy);
-        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
-        let o = search(&part, &["--mode", "hybrid", "--divisions", "3", "--resume"]);
-        assert_eq!(o.status.code(), Some(2));
-        assert!(stderr(&o).contains("another search"), "{}", stderr(&o));
-        let mut again = heavy.to_vec();
-        again.push("--resume");
-        ok(search(&part, &again));
-        assert!(!part.join("checkpoint.bin").exists());
-    } else {
-        // The machine was fast enough to finish first: still check the files.
-        assert!(out.status.success());
-    }
+    // Interrupted by the test hook after 3 of the 168 chunks (one thread: exactly 3), as
+    // Ctrl-C would: exit code 130 and a checkpoint, always — no race with a timer.
+    let mut args = heavy.to_vec();
+    args.extend(["--threads", "1", "--stop-after-chunks", "3"]);
+    let out = search(&part, &args);
+    assert_eq!(out.status.code(), Some(130), "{}", stderr(&out));
+    assert!(part.join("checkpoint.bin").exists());
+    assert!(!part.join("ranking.csv").exists());
+    let e = stderr(&out);
+    assert!(
+        e.contains("interrupted: 2160 of 120960 arrangements done"),
+        "{e}"
+    );
+    assert!(e.contains("--resume"), "{e}");
+    // Without --resume the directory is refused; with another grid too.
+    let o = search(&part, &heavy);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("pass --resume"), "{}", stderr(&o));
+    let o = search(&part, &["--mode", "hybrid", "--divisions", "3", "--resume"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("another search"), "{}", stderr(&o));
+    // Resumed, and interrupted again on two threads: at least 2 more chunks done.
+    let mut again = heavy.to_vec();
+    again.extend(["--resume", "--threads", "2", "--stop-after-chunks", "2"]);
+    let out = search(&part, &again);
+    assert_eq!(out.status.code(), Some(130), "{}", stderr(&out));
+    // Then to the end.
+    let mut last = heavy.to_vec();
+    last.push("--resume");
+    ok(search(&part, &last));
+    assert!(!part.join("checkpoint.bin").exists());
     for f in ["ranking.csv", "best_workspace.csv"] {
         assert_eq!(read(full.join(f)), read(part.join(f)), "{f}");
     }
+    // Resuming a complete search changes nothing.
+    let o = search(&part, &last);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("already complete"), "{}", stderr(&o));
 }
 
 #[test]
@@ -239,4 +231,74 @@ fn checkpoints_of_other_formats_or_inconsistent_ones_are_refused() {
     write_checkpoint(&path, &hash, &bad).unwrap();
     let r = reason(read_checkpoint(&path, &hash, total, chunk));
     assert!(r.contains("lacks results"), "{r}");
+}
+
+/// Golden figures of a small reduced search (the paper's candidates R1, R6, R11, default
+/// box, hybrid, 5×5×5 points, ~2 s): the head of the ranking, the number of arrangements
+/// at the top values of N_S, the best workspace's feasible points and `summary.json`'s
+/// best. Any change of these is a change of results and must be deliberate (then update
+/// them here and the README's figures with `scripts/check-headline.sh`).
+#[test]
+fn golden_reduced_search() {
+    use cablespace::search::files::Summary;
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path().join("golden");
+    let o = cablespace(&[
+        "search",
+        "--quiet",
+        "--out",
+        d.to_str().unwrap(),
+        "--set",
+        "cables.single_candidates=[\"R1\",\"R6\",\"R11\"]",
+        "--divisions",
+        "4",
+    ]);
+    ok(o);
+    let ranking = read(d.join("ranking.csv"));
+    let head: Vec<&str> = ranking.lines().take(6).collect();
+    assert_eq!(
+        head,
+        [
+            "rank,id,singles,exits,n_feasible,ratio",
+            "1,13011,R1 R6,A3 A6 A1 A5 A2 A7 A8 A4,8,0.064",
+            "2,13133,R1 R6,A3 A6 A2 A5 A1 A8 A7 A4,8,0.064",
+            "3,13904,R1 R6,A3 A7 A2 A8 A4 A5 A1 A6,8,0.064",
+            "4,14624,R1 R6,A3 A8 A2 A7 A4 A5 A1 A6,8,0.064",
+            "5,18051,R1 R6,A4 A6 A1 A5 A2 A7 A8 A3,8,0.064",
+        ]
+    );
+    let n_with = |n: &str| {
+        ranking
+            .lines()
+            .skip(1)
+            .filter(|l| l.split(',').nth(4) == Some(n))
+            .count()
+    };
+    assert_eq!(ranking.lines().count(), 1 + 120_960);
+    assert_eq!(
+        (n_with("8"), n_with("7"), n_with("6"), n_with("0")),
+        (374, 468, 773, 74_375)
+    );
+    let feasible: Vec<String> = read(d.join("best_workspace.csv"))
+        .lines()
+        .skip(1)
+        .filter(|l| l.split(',').nth(3) == Some("1"))
+        .map(|l| l.split(',').take(3).collect::<Vec<_>>().join(","))
+        .collect();
+    assert_eq!(
+        feasible,
+        [
+            "0,0,0", "1,0,0", "0,0,1", "1,0,1", "0,0,2", "1,0,2", "0,0,3", "1,0,3"
+        ]
+    );
+    // summary.json reads as a typed Summary and writes back to the same text.
+    let text = read(d.join("summary.json"));
+    let s = Summary::from_json(&text).unwrap();
+    assert_eq!(s.to_json(), text);
+    let best = s.best.unwrap();
+    assert_eq!((best.id, best.n_feasible, best.ratio), (13011, 8, 0.064));
+    assert_eq!(best.singles, ["R1", "R6"]);
+    assert_eq!((s.counts.ranked, s.counts.evaluated), (120_960, 120_960));
+    assert_eq!(s.grid.points, 125);
+    assert_eq!(s.histogram.counts.iter().sum::<u64>(), 120_960);
 }

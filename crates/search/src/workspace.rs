@@ -41,7 +41,8 @@ impl Workspace {
 }
 
 /// Computes the workspace of `arr`: `feasible` from [`Feasibility::counts`] (the same test
-/// the search counts with) and `margin` from [`Feasibility::margin`].
+/// the search counts with) and `margin` from [`Feasibility::margin`]. A NaN margin is an
+/// error ([`FeasibilityError::BadSolution`]), not a verdict.
 pub fn workspace(
     eval: &Evaluator,
     arr: &Arrangement,
@@ -63,11 +64,15 @@ pub fn workspace(
             let counts = algo.counts(&p, eval.tol())?;
             let margin = algo.margin(&p)?;
             ws.feasible.push(counts);
-            ws.margin.push(if margin.is_nan() {
-                f64::NEG_INFINITY
-            } else {
-                margin
-            });
+            // −∞ is a margin (the equalities have no solution); NaN breaks the contract
+            // of `Feasibility::margin` and is reported, never written to a file.
+            if margin.is_nan() {
+                return Err(FeasibilityError::BadSolution {
+                    solver: algo.name(),
+                    reason: format!("NaN margin at grid point {i} ({}, {}, {})", x.x, x.y, x.z),
+                });
+            }
+            ws.margin.push(margin);
         } else {
             ws.feasible.push(false);
             ws.margin.push(f64::NEG_INFINITY);
@@ -115,4 +120,51 @@ pub fn tilt_workspace(
         ws.equilibria.push(found);
     }
     Ok(ws)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use cablespace_feasibility::{
+        DEFAULT_ALGORITHM, DEFAULT_TOL, Outcome, Problem, Stats, Verdict, by_name,
+    };
+    use cablespace_model::Robot;
+
+    /// The default algorithm, except that its margins are NaN.
+    struct NanMargin(Box<dyn Feasibility>);
+
+    impl Feasibility for NanMargin {
+        fn name(&self) -> &'static str {
+            "nan-margin"
+        }
+        fn verdict(&mut self, p: &Problem, tol: f64) -> Result<Verdict, FeasibilityError> {
+            self.0.verdict(p, tol)
+        }
+        fn margin(&mut self, _: &Problem) -> Result<f64, FeasibilityError> {
+            Ok(f64::NAN)
+        }
+        fn solve(&mut self, p: &Problem, tol: f64) -> Result<Outcome, FeasibilityError> {
+            self.0.solve(p, tol)
+        }
+        fn stats(&self) -> Stats {
+            self.0.stats()
+        }
+    }
+
+    #[test]
+    fn a_nan_margin_is_an_error_naming_the_point() {
+        let robot = Robot::preset("ls2n-psw")
+            .unwrap()
+            .with_overrides(&["workspace.divisions=[1, 1, 1]".parse().unwrap()])
+            .unwrap();
+        let mode = robot.workspace.mode;
+        let eval = Evaluator::new(&robot, mode, &robot.workspace.grid, DEFAULT_TOL);
+        let arr = robot.arrangement(0).unwrap();
+        let ok = workspace(&eval, &arr, by_name(DEFAULT_ALGORITHM).unwrap().as_mut()).unwrap();
+        assert!(ok.margin.iter().all(|m| !m.is_nan()));
+        let mut nan = NanMargin(by_name(DEFAULT_ALGORITHM).unwrap());
+        let e = workspace(&eval, &arr, &mut nan).unwrap_err().to_string();
+        assert!(e.contains("NaN margin at grid point 0"), "{e}");
+        assert!(e.contains("nan-margin"), "{e}");
+    }
 }
