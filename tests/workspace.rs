@@ -59,7 +59,7 @@ fn platform_workspaces_agree_with_reference() {
 
 #[test]
 fn mu_zero_gives_an_almost_empty_hybrid_workspace() {
-    // MODEL.md §5: with μ = 0 and m_e = 0 the 9 equations force t_a = t_b in every loop and
+    // docs/model.md §5: with μ = 0 and m_e = 0 the 9 equations force t_a = t_b in every loop and
     // hold only on a surface of measure zero.
     let robot = Robot::preset("ls2n-psw")
         .unwrap()

@@ -60,7 +60,7 @@ class ConfigError(ValueError):
 
 @final
 class Robot:
-    """A cable-driven parallel robot with a parallel spherical wrist (MODEL.md)."""
+    """A cable-driven parallel robot with a parallel spherical wrist (docs/model.md)."""
 
     @staticmethod
     def preset(name: str = "ls2n-psw") -> Robot:

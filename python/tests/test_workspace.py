@@ -125,6 +125,6 @@ def test_algorithms_agree(robot: Robot) -> None:
                 assert "no verdict" in str(e)
         margins = [v.margin for v in verdicts.values() if v.margin is not None and np.isfinite(v.margin)]
         if margins and min(abs(m) for m in margins) < 1e-3:
-            continue  # boundary: algorithms may disagree there (MODEL.md §5)
+            continue  # boundary: algorithms may disagree there (docs/model.md §5)
         assert len({v.feasible for v in verdicts.values()}) == 1, verdicts
         assert all(v.algorithm == n for n, v in verdicts.items())

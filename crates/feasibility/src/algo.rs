@@ -5,7 +5,7 @@ use crate::problem::{FeasibilityError, MAX_CABLES, Problem, Tensions, Verdict};
 use crate::reference::Reference;
 use nalgebra::{Vector3, Vector6};
 
-/// A Farkas certificate of infeasibility (MODEL.md §5, REFERENCES.md "Certificates").
+/// A Farkas certificate of infeasibility (docs/model.md §5; Farkas' lemma).
 ///
 /// With `g = W_TPᵀ y + W_SWᵀ λ`, the pose is infeasible (at tolerance `tol`) when
 /// `yᵀw − λᵀm_e − (μ + tol·r_d)·|λ|₁ > Σ_j max(g_j (t_min − tol), g_j (t_max + tol))`.

@@ -1,10 +1,10 @@
-//! Wrench-feasibility tests (MODEL.md §5).
+//! Wrench-feasibility tests (docs/model.md §5).
 //!
 //! A [`Problem`] is one pose: find tensions `t` with `W_TP t = w`, `t_min ≤ t ≤ t_max` and,
 //! in hybrid mode, `|W_SW t + m_e|_k ≤ μ` (the wrist band). Every algorithm implements
 //! [`Feasibility`]; [`registry`] lists them by name.
 //!
-//! The margin s* (MODEL.md §5) is the largest `s` such that some `t` satisfies the
+//! The margin s* (docs/model.md §5) is the largest `s` such that some `t` satisfies the
 //! equalities with `t_min + s ≤ t_i ≤ t_max − s` and `|(W_SW t + m_e)_k| ≤ μ − s·r_d`.
 //!
 //! Algorithms:

@@ -38,7 +38,7 @@ pub struct Problem {
     pub band: Option<Band>,
 }
 
-/// Three-valued verdict from the margin s* (MODEL.md §5).
+/// Three-valued verdict from the margin s* (docs/model.md §5).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Verdict {
     /// s* ≥ tol.

@@ -46,7 +46,7 @@ impl Rng {
     }
 }
 
-/// The default robot's data (MODEL.md, `robots/ls2n-psw.toml`), orientation R = I.
+/// The default robot's data (docs/model.md §8, `crates/model/ls2n-psw.toml`), orientation R = I.
 #[derive(Clone, Debug)]
 pub struct Robot {
     /// Exit points a_j (F0).
@@ -71,7 +71,7 @@ pub struct Robot {
     pub external_moment: [f64; 3],
 }
 
-/// The wrist map `Aᵀ/r_o` of MODEL.md §4 for angles in degrees.
+/// The wrist map `Aᵀ/r_o` of docs/model.md §4 for angles in degrees.
 pub fn wrist_matrix(
     r_s: f64,
     r_o: f64,

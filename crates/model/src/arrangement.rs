@@ -1,4 +1,4 @@
-//! Cable arrangements (MODEL.md §6, eqs. 29–36): numbering and enumeration.
+//! Cable arrangements (docs/model.md §6, eqs. 29–36): numbering and enumeration.
 //!
 //! An arrangement picks the n_SC single anchors (a subset `s` of the single candidates, in
 //! lexicographic order) and gives every cable its exit (a sequence `q` of distinct exits,

@@ -1,4 +1,4 @@
-//! The TOML robot config (MODEL.md §8): parsing, `--set` overrides and strict validation.
+//! The TOML robot config (docs/model.md §8): parsing, `--set` overrides and strict validation.
 //!
 //! Parsing goes in three steps: the text is read by `toml_edit` (which keeps comments) and
 //! every `--set KEY=VALUE` is applied to that document; the result is deserialised with serde
@@ -62,7 +62,7 @@ impl fmt::Display for ConfigError {
 
 impl std::error::Error for ConfigError {}
 
-/// Static-equilibrium mode of the workspace (MODEL.md §5).
+/// Static-equilibrium mode of the workspace (docs/model.md §5).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Deserialize, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Mode {

@@ -1,4 +1,4 @@
-//! The workspace grid (MODEL.md §7, eqs. 27–28).
+//! The workspace grid (docs/model.md §7, eqs. 27–28).
 
 use nalgebra::Vector3;
 
@@ -68,7 +68,7 @@ impl Grid {
         }
     }
 
-    /// Point of index `idx` (MODEL.md §7 order: x fastest).
+    /// Point of index `idx` (docs/model.md §7 order: x fastest).
     pub fn point(&self, idx: usize) -> Vector3<f64> {
         let nx = self.divisions[0] as usize + 1;
         let ny = self.divisions[1] as usize + 1;

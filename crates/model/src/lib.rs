@@ -1,4 +1,4 @@
-//! The robot model of cablespace (MODEL.md): the TOML config and its validation, the
+//! The robot model of cablespace (docs/model.md): the TOML config and its validation, the
 //! kinetostatics of the top plate and the parallel spherical wrist, the arrangement
 //! numbering and the workspace grid.
 #![deny(missing_docs)]

@@ -1,4 +1,4 @@
-//! The validated robot: geometry (MODEL.md §2), cables (§3) and wrenches (§4).
+//! The validated robot: geometry (docs/model.md §2), cables (§3) and wrenches (§4).
 
 use crate::config::{ConfigError, ConfigText, Mode, Override, RawConfig, Role};
 use crate::grid::Grid;
@@ -21,7 +21,7 @@ pub const PRESETS: &[(&str, &str, &str)] = &[
     ),
 ];
 
-/// Smallest cable length; a shorter cable makes the pose infeasible (MODEL.md §3).
+/// Smallest cable length; a shorter cable makes the pose infeasible (docs/model.md §3).
 pub const MIN_CABLE_LENGTH: f64 = 1e-9;
 
 /// A point on the frame where a cable leaves towards the plate (F0).
@@ -44,7 +44,7 @@ pub struct Anchor {
     pub role: Role,
 }
 
-/// The parallel spherical wrist (MODEL.md §4, eqs. 10–23).
+/// The parallel spherical wrist (docs/model.md §4, eqs. 10–23).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Wrist {
     /// r_s, sphere radius (m).
@@ -187,7 +187,7 @@ impl Robot {
         Robot::from_toml_with(&self.toml, overrides)
     }
 
-    /// Validates the raw config (MODEL.md §8).
+    /// Validates the raw config (docs/model.md §8).
     pub fn from_raw(ct: &ConfigText, raw: RawConfig) -> Result<Robot, ConfigError> {
         let e = |key: &str, msg: String| ct.error(key, msg);
         let finite3 = |key: &str, v: &[f64; 3]| -> Result<Vector3<f64>, ConfigError> {

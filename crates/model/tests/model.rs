@@ -1,7 +1,7 @@
 //! Tests of the config, the kinetostatic model and the arrangement numbering.
 
 use cablespace_model::config::Override;
-use cablespace_model::{Arrangements, Mode, Robot, preset_text};
+use cablespace_model::{Arrangements, Mode, Robot, Role, preset_text};
 use nalgebra::{Matrix3, Rotation3, Vector3};
 use proptest::prelude::*;
 
@@ -36,12 +36,72 @@ fn default_robot_loads() {
     assert_eq!(r.workspace.grid.min, r.frame_min);
 }
 
+/// The built-in robot is the one docs/model.md §8 and the README describe: names, roles,
+/// loops, physics and the default grid; and its reduced preset differs only by its name and
+/// the single candidates.
 #[test]
-fn shared_copy_of_default_robot_is_identical() {
-    // The embedded TOML is the project's copy of shared/robots/ls2n-psw.toml.
-    if let Ok(shared) = std::fs::read_to_string("../../../shared/robots/ls2n-psw.toml") {
-        assert_eq!(shared, default_text());
-    }
+fn default_robot_is_the_documented_one() {
+    let r = default_robot();
+    let names = |v: Vec<&str>| v.into_iter().map(String::from).collect::<Vec<_>>();
+    assert_eq!(
+        r.exits.iter().map(|e| e.name.clone()).collect::<Vec<_>>(),
+        names(vec!["A1", "A2", "A3", "A4", "A5", "A6", "A7", "A8"])
+    );
+    assert_eq!(r.exits[0].position, Vector3::new(1.70, 1.75, 3.90));
+    assert!(r.exits.iter().all(|e| e.position.z == 3.90));
+    let with_role = |role| {
+        r.anchors
+            .iter()
+            .filter(|a| a.role == role)
+            .map(|a| a.name.clone())
+            .collect::<Vec<_>>()
+    };
+    // The paper's S_CL and S_SC (section 5).
+    assert_eq!(
+        with_role(Role::Loop),
+        names(vec!["R3", "R4", "R8", "R9", "R13", "R14"])
+    );
+    assert_eq!(
+        with_role(Role::Single),
+        names(vec!["R1", "R2", "R5", "R6", "R7", "R10", "R11", "R12", "R15"])
+    );
+    let loop_names: Vec<[&str; 2]> = r
+        .loops
+        .iter()
+        .map(|[a, b]| [r.anchors[*a].name.as_str(), r.anchors[*b].name.as_str()])
+        .collect();
+    assert_eq!(loop_names, [["R3", "R4"], ["R8", "R9"], ["R13", "R14"]]);
+    assert_eq!(r.single_candidates.len(), 9);
+    assert_eq!((r.singles, r.mass), (2, 1.87));
+    assert_eq!((r.tension_min, r.tension_max), (1.0, 50.0));
+    assert_eq!(r.gravity, Vector3::new(0.0, 0.0, -9.81));
+    let w = &r.wrist;
+    assert_eq!(
+        (w.sphere_radius, w.omniwheel_radius, w.drum_radius),
+        (0.10, 0.03, 0.02)
+    );
+    assert_eq!((w.moment_tolerance, w.beta), (0.1, 0.0));
+    assert!((w.alpha.tan() - 0.5f64.sqrt()).abs() < 1e-6, "isotropic α");
+    assert_eq!(w.external_moment, Vector3::zeros());
+    assert_eq!(r.workspace.grid.divisions, [10, 10, 10]);
+    assert_eq!(r.rotation, Matrix3::identity());
+    assert_eq!(r.arrangements().count(), 1_451_520);
+
+    let reduced = preset_text("ls2n-psw-reduced").unwrap();
+    let expected = default_text()
+        .replace("name = \"ls2n-psw\"", "name = \"ls2n-psw-reduced\"")
+        .replace(
+            "# single_candidates = [\"R1\", \"R6\", \"R11\"]   #",
+            "single_candidates = [\"R1\", \"R6\", \"R11\"]     #",
+        );
+    assert_eq!(reduced, expected);
+    assert_eq!(
+        Robot::preset("ls2n-psw-reduced")
+            .unwrap()
+            .arrangements()
+            .count(),
+        120_960
+    );
 }
 
 #[test]

@@ -401,7 +401,7 @@ def ranking():
         "type": "object",
         "properties": {
             "rank": integer("Rank, 1 = best", 1),
-            "id": integer("Arrangement id (MODEL.md section 6)"),
+            "id": integer("Arrangement id (docs/model.md §6)"),
             "r_s": num("Workspace ratio R_S = N_S / N (eq. 28)"),
             "feasible_points": integer("N_S, the number of feasible grid points"),
             "points": integer("N, the number of grid points"),

@@ -23,7 +23,7 @@ pyo3::create_exception!(
     cablespace,
     ConfigError,
     PyValueError,
-    "A bad robot config (MODEL.md §8).\n\n\
+    "A bad robot config (docs/model.md §8).\n\n\
      Attributes: ``key`` (dotted key path such as ``cables.tension_min``; empty for the \
      whole text), ``line`` (1-based line in the config text, or None), ``message`` (why the \
      value is refused), ``origin`` (file path, ``built-in NAME`` or ``--set``, or None)."

@@ -81,7 +81,7 @@ fn vector<const N: usize>(obj: &Bound<'_, PyAny>, what: &str) -> Result<[f64; N]
         .map_err(|_| Error::value(format!("{what}: expected shape ({N},), got {shape:?}")))
 }
 
-/// One wrench-feasibility test (MODEL.md §5): is there t with ``W t = w``,
+/// One wrench-feasibility test (docs/model.md §5): is there t with ``W t = w``,
 /// ``t_min ≤ t ≤ t_max`` and, with ``band = (W_SW, m_e, mu, r_d)``,
 /// ``|(W_SW t + m_e)_k| ≤ mu`` for k = x, y, z?
 ///

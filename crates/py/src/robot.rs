@@ -16,7 +16,7 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 /// A cable-driven parallel robot with a parallel spherical wrist, loaded from a TOML config
-/// (MODEL.md §8) and validated. Immutable: `with_set` returns a new robot.
+/// (docs/model.md §8) and validated. Immutable: `with_set` returns a new robot.
 #[pyclass(frozen, module = "cablespace._core", name = "Robot")]
 pub struct PyRobot {
     pub robot: Arc<Robot>,
@@ -243,7 +243,7 @@ impl PyRobot {
         arrays::vec1(py, self.robot.gravity_wrench().iter().copied().collect())
     }
 
-    /// Number of cable arrangements N_CL (MODEL.md §6); ids run from 0 to count() − 1.
+    /// Number of cable arrangements N_CL (docs/model.md §6); ids run from 0 to count() − 1.
     fn count(&self) -> u64 {
         self.robot.arrangements().count()
     }
@@ -254,7 +254,7 @@ impl PyRobot {
         Ok(PyArrangement::new(&self.robot, &arr))
     }
 
-    /// The static workspace of arrangement ``id`` on the grid (MODEL.md §7): verdict and
+    /// The static workspace of arrangement ``id`` on the grid (docs/model.md §7): verdict and
     /// margin s* at every point. ``mode`` (``"hybrid"``/``"platform"``/``"equilibrium"``), ``divisions`` (N,
     /// (NX, NY, NZ) or ``"NX,NY,NZ"``) and ``algorithm`` default to the config's / the
     /// default algorithm. Runs with the GIL released.
@@ -548,7 +548,7 @@ pub fn presets() -> Vec<(&'static str, &'static str)> {
     PRESETS.iter().map(|p| (p.0, p.1)).collect()
 }
 
-/// One arrangement (MODEL.md §6): the anchor and the exit of every cable, in cable order
+/// One arrangement (docs/model.md §6): the anchor and the exit of every cable, in cable order
 /// (``L1a, L1b, L2a, …, S1, S2, …``).
 #[pyclass(frozen, module = "cablespace._core", name = "Arrangement")]
 pub struct PyArrangement {
@@ -632,7 +632,7 @@ impl PyArrangement {
     }
 }
 
-/// The static workspace of one arrangement on a grid (MODEL.md §7), points in index order
+/// The static workspace of one arrangement on a grid (docs/model.md §7), points in index order
 /// ``i + (n_x+1)(j + (n_y+1) k)``. Arrays are read-only.
 #[pyclass(frozen, module = "cablespace._core", name = "Workspace")]
 pub struct PyWorkspace {

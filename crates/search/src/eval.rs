@@ -130,7 +130,7 @@ impl Evaluator {
     }
 
     /// Writes W_TP of arrangement `arr` at grid point `point` into `p`. Returns `false` when a
-    /// cable has zero length there (the pose is infeasible, MODEL.md §3).
+    /// cable has zero length there (the pose is infeasible, docs/model.md §3).
     #[inline]
     pub fn fill(&self, p: &mut Problem, arr: &Arrangement, point: usize) -> bool {
         match &self.table {

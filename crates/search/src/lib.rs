@@ -1,4 +1,4 @@
-//! The search over all cable arrangements (MODEL.md §6–7): evaluation of an arrangement on
+//! The search over all cable arrangements (docs/model.md §6–7): evaluation of an arrangement on
 //! the grid, the parallel ranked search with exact top-K pruning, checkpoints, shards and
 //! their merge, and the result files.
 #![deny(missing_docs)]

@@ -6,7 +6,7 @@ use cablespace_equilibrium::{Equilibrium, Setup, TiltSolver};
 use cablespace_feasibility::{Feasibility, FeasibilityError};
 use cablespace_model::Arrangement;
 
-/// The workspace of one arrangement on the evaluator's grid (MODEL.md §7 index order).
+/// The workspace of one arrangement on the evaluator's grid (docs/model.md §7 index order).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Workspace {
     /// Grid points (F0), index order.

@@ -22,7 +22,7 @@ pub struct Scene {
     pub plate_orientation: [f64; 4],
     /// Anchor candidates b_k (F1), in config order.
     pub anchors: Vec<Anchor>,
-    /// The cables of the arrangement, in cable order (MODEL.md section 6).
+    /// The cables of the arrangement, in cable order (docs/model.md §6).
     pub cables: Vec<Cable>,
     /// Workspace grid points with their feasibility and margin s*.
     pub grid: Vec<GridPoint>,
