@@ -84,10 +84,16 @@ pub struct ConfigArgs {
     /// Robot config (TOML, see `cablespace preset`). Default: the built-in robot ls2n-psw.
     #[arg(long, short = 'c', value_name = "FILE")]
     pub config: Option<PathBuf>,
-    /// Override a config key before validation, VALUE in TOML syntax; repeatable.
-    /// E.g. --set wrist.moment_tolerance=0.05 --set 'cables.single_candidates=["R1","R6","R11"]'
-    /// --set 'workspace.mode="platform"' --set 'exit[0].position=[1.7,1.75,3.8]'.
-    #[arg(long = "set", value_name = "KEY=VALUE")]
+    /// Overrides of config keys (`KEY=VALUE`, VALUE in TOML syntax), applied before
+    /// validation; the help text below gives examples.
+    #[arg(
+        long = "set",
+        value_name = "KEY=VALUE",
+        help = "Override a config key before validation, VALUE in TOML syntax; repeatable. \
+                E.g. --set wrist.moment_tolerance=0.05 --set \
+                'cables.single_candidates=[\"R1\",\"R6\",\"R11\"]' \
+                --set 'workspace.mode=\"platform\"' --set 'exit[0].position=[1.7,1.75,3.8]'."
+    )]
     pub set: Vec<String>,
 }
 

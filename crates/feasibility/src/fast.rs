@@ -29,7 +29,7 @@ pub enum Variant {
     General,
     /// Dedicated 2-D LP when `r = 2`, generic otherwise.
     R2,
-    /// `R2` with the specialised `n = 8` path ([`crate::fast8`]), no reuse.
+    /// `R2` with the specialised `n = 8` path (the module `fast8`), no reuse.
     N8,
     /// `N8` plus reuse: the previous point's Farkas certificates (checked before any
     /// factorisation after an infeasible point) and its free tensions as the LP's start.

@@ -2,7 +2,7 @@
 //!
 //! A thin layer over the engine crates: `Robot` (model), `Robot.workspace` / `Robot.search`
 //! (search, run with the GIL released), `feasible` (feasibility). Errors go through
-//! [`error`], the one conversion point to Python exceptions. The Python package re-exports
+//! `error.rs`, the one conversion point to Python exceptions. The Python package re-exports
 //! everything and adds the plots; `python/cablespace/_core.pyi` is the typed interface.
 
 mod arrays;
