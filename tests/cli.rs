@@ -102,6 +102,14 @@ fn bad_arguments_exit_2_with_a_clear_message() {
     assert_input_error(&["workspace", "0", "--divisions", "-1"], "--divisions");
     assert_input_error(&["workspace", "0", "--divisions", "2,x,3"], "--divisions");
     assert_input_error(&["workspace", "0", "--divisions", "1,2"], "--divisions");
+    // (2^32)^3 points wrap a u64 to 0: refused, not an empty grid.
+    assert_input_error(
+        &["workspace", "0", "--divisions", "4294967295"],
+        "--divisions",
+    );
+    assert_input_error(&["workspace", "0", "--tol", "-1"], "--tol");
+    assert_input_error(&["workspace", "0", "--tol", "nan"], "--tol");
+    assert_input_error(&["workspace", "0", "--format", "xml"], "--format");
     assert_input_error(
         &["workspace", "0", "--algorithm", "simplex9"],
         "--algorithm",
