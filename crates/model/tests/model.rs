@@ -63,7 +63,9 @@ fn default_robot_is_the_documented_one() {
     );
     assert_eq!(
         with_role(Role::Single),
-        names(vec!["R1", "R2", "R5", "R6", "R7", "R10", "R11", "R12", "R15"])
+        names(vec![
+            "R1", "R2", "R5", "R6", "R7", "R10", "R11", "R12", "R15"
+        ])
     );
     let loop_names: Vec<[&str; 2]> = r
         .loops
