@@ -1,4 +1,4 @@
-//! The plate at a position p and orientation R = exp([φ]×) R0 (docs/model.md §9): cable
+//! The plate at a position p and orientation R = exp(\[φ\]×) R0 (docs/model.md §9): cable
 //! columns, the effective columns M, the wrench w′, the equilibrium function
 //! g(φ) = det[M | w′] and the effective tensions — in non-dimensional form.
 //!
@@ -15,7 +15,7 @@ pub const G_NOISE: f64 = 1e-11;
 /// 6×5 effective columns (n_eff = 5).
 pub type Matrix6x5 = SMatrix<f64, 6, 5>;
 
-/// R = exp([φ]×) (Rodrigues), exact for every angle.
+/// R = exp(\[φ\]×) (Rodrigues), exact for every angle.
 pub fn exp_so3(phi: &Vector3<f64>) -> Matrix3<f64> {
     let t2 = phi.norm_squared();
     let k = phi.cross_matrix();

@@ -9,7 +9,7 @@
 //! M(R) t̄ + w′(R) = 0 with t̄ in bounds satisfies |M(R0) t̄ + w′(R0)|_k ≤ β_k, with β_k the
 //! sum of these bounds weighted by the tensions. The screen asks whether any t̄ in
 //! the bounds (widened by the tolerance) meets that band: an LP, solved exactly by the
-//! feasibility crate's Seidel LP. Only a margin below −[`REJECT_MARGIN`] rejects.
+//! feasibility crate's Seidel LP. Only an infeasible LP, relaxed by [`RELAX`], rejects.
 
 use crate::pose::Pose;
 use crate::setup::Setup;
@@ -65,7 +65,7 @@ impl Screen {
     }
 
     /// Builds the screen LP at `p` into `lp` for the orientations R with
-    /// |R b − R_c b| ≤ `chord`·|b| for every b, R_c = exp([center]×) R0: variables t̄/F (box = the tension bounds widened
+    /// |R b − R_c b| ≤ `chord`·|b| for every b, R_c = exp(\[center\]×) R0: variables t̄/F (box = the tension bounds widened
     /// by `tol` and [`RELAX`]), rows ±(M0 t̄ + w0′) − E|t̄| ≤ e0 (widened by [`RELAX`]).
     /// `false` when it cannot be built (a cable shorter than the anchor displacement, or
     /// more than [`MAXD`] effective cables): then nothing is proved.
@@ -157,7 +157,7 @@ impl Screen {
     /// First the whole ball |φ| ≤ θ_max (chord 2 sin(θ_max/2)); if that is not enough, the
     /// ball is covered by the 27 cubes of a 3×3×3 grid over [−θ_max, θ_max]³, each screened
     /// about its centre φ_c with chord ρ = its circumradius: for |φ − φ_c| ≤ ρ,
-    /// ‖exp([φ]×) − exp([φ_c]×)‖ ≤ |φ − φ_c| (skew generators), so every anchor moves by at
+    /// ‖exp(\[φ\]×) − exp(\[φ_c\]×)‖ ≤ |φ − φ_c| (skew generators), so every anchor moves by at
     /// most ρ|b|. The point is rejected when every cube is.
     pub fn rejects(&mut self, s: &Setup, p: &Vector3<f64>, tol: f64) -> bool {
         self.tested += 1;
