@@ -1,9 +1,12 @@
 //! `cablespace trajectory`: commands and settled poses along a trajectory.
 
 use crate::commands::{load_robot, parse_id};
-use crate::{CmdResult, ConfigArgs, Failure};
+use crate::{CmdResult, ConfigArgs, Failure, Format};
+use cablespace_model::Mode;
 use cablespace_output::atomic::write_atomic;
 use cablespace_output::csv::push_f64;
+use cablespace_search::settings;
+use cablespace_trajectory::distribution::Method;
 use cablespace_trajectory::{Status, Trajectory};
 use clap::Args;
 use std::io::Write;
@@ -32,8 +35,8 @@ pub struct TrajectoryArgs {
     #[arg(long, value_name = "HZ", default_value_t = 100.0)]
     rate: f64,
     /// Output format: csv or json.
-    #[arg(long, default_value = "csv", value_parser = ["csv", "json"])]
-    format: String,
+    #[arg(long, value_enum, default_value_t = Format::Csv)]
+    format: Format,
     /// Write to FILE (atomically) instead of stdout.
     #[arg(long, short = 'o', value_name = "FILE")]
     out: Option<PathBuf>,
@@ -48,8 +51,8 @@ pub struct TrajectoryArgs {
     #[arg(long)]
     level: bool,
     /// With --level: `platform` or `hybrid` (default: the config's workspace.mode).
-    #[arg(long, value_name = "MODE", requires = "level")]
-    mode: Option<String>,
+    #[arg(long, value_name = "MODE", requires = "level", value_parser = settings::parse_mode)]
+    mode: Option<Mode>,
     /// With --level: `max-margin` (the margin LP's tensions, default) or `min-norm` (the
     /// least 2-norm tensions within bounds, a QP).
     #[arg(
@@ -89,7 +92,7 @@ pub fn run(a: &TrajectoryArgs) -> CmdResult {
         .map_err(|e| Failure::input(e.to_string()))?;
     let names = robot.cable_names();
     let n = names.len();
-    let text = if a.format == "json" {
+    let text = if a.format == Format::Json {
         let v: Vec<_> = rows
             .iter()
             .map(|r| {
@@ -206,14 +209,8 @@ fn level(
     arr: &cablespace_model::Arrangement,
     traj: &Trajectory,
 ) -> CmdResult {
-    use cablespace_model::Mode;
-    use cablespace_trajectory::distribution::{Method, distribute};
-    let mode = match &a.mode {
-        Some(m) => m
-            .parse::<Mode>()
-            .map_err(|e| Failure::input(format!("--mode: {e}")))?,
-        None => robot.workspace.mode,
-    };
+    use cablespace_trajectory::distribution::distribute;
+    let mode = a.mode.unwrap_or(robot.workspace.mode);
     if mode == Mode::Equilibrium {
         return Err(Failure::input(
             "--mode: --level holds the plate at R0, in `platform` or `hybrid` mode (equilibrium mode is the settled pose without --level)",
