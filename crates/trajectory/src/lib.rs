@@ -3,10 +3,10 @@
 //! settles to when the winches follow those commands computed for a level plate — the
 //! parasitic inclination the paper measures.
 //!
-//! - [`file`]: trajectory files (TOML), built-ins after the paper's §6, fifth-order segments;
+//! - [`file`](mod@file): trajectory files (TOML), built-ins after the paper's §6, fifth-order segments;
 //! - [`settle`]: the rest pose under locked effective lengths (descent of the potential
 //!   along the free motion, bisection of its stationary point, stability);
-//! - [`run`]: a trajectory sampled at a rate, commands and settled poses;
+//! - [`run`](mod@run): a trajectory sampled at a rate, commands and settled poses;
 //! - [`distribution`]: tensions with the plate held level (max-margin LP, min-norm QP).
 #![deny(missing_docs)]
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
