@@ -35,7 +35,7 @@ DEFAULT_TOL: float
 MAX_CABLES: int
 
 _Mode: TypeAlias = Literal["platform", "hybrid", "equilibrium"]
-"""An equilibrium mode (MODEL.md §5); the core refuses one it does not implement."""
+"""An equilibrium mode (docs/model.md §5); the core refuses one it does not implement."""
 
 _Verdict: TypeAlias = Literal["feasible", "infeasible", "boundary"]
 """The verdict of one feasibility test."""
