@@ -91,13 +91,20 @@ pub fn merge(out: &Path, dirs: &[PathBuf]) -> Result<serde_json::Value, FilesErr
         })
         .collect::<Result<_, _>>()?;
     let mut rows: Vec<(u32, u64, usize, &str)> = Vec::new();
+    // Equilibrium mode adds a column `mean_tilt_deg`; every shard has the first one's header.
+    let tilt_header = format!("{RANKING_HEADER},mean_tilt_deg");
+    let header = match texts.first().and_then(|t| t.lines().next()) {
+        Some(h) if h == tilt_header => tilt_header.as_str(),
+        _ => RANKING_HEADER,
+    };
+    let fields = if header == RANKING_HEADER { 6 } else { 7 };
     for (i, text) in texts.iter().enumerate() {
         let path = dirs[i].join(RANKING);
         let mut lines = text.lines();
-        if lines.next() != Some(RANKING_HEADER) {
+        if lines.next() != Some(header) {
             return Err(FilesError::Corrupt {
                 path,
-                reason: format!("first line is not `{RANKING_HEADER}`"),
+                reason: format!("first line is not `{header}`"),
             });
         }
         for (k, l) in lines.enumerate() {
@@ -106,7 +113,7 @@ pub fn merge(out: &Path, dirs: &[PathBuf]) -> Result<serde_json::Value, FilesErr
                 reason: format!("line {}: malformed row", k + 2),
             };
             let f: Vec<&str> = l.split(',').collect();
-            if f.len() != 6 {
+            if f.len() != fields {
                 return Err(bad());
             }
             let rest = &l[f[0].len() + 1..];
@@ -147,7 +154,7 @@ pub fn merge(out: &Path, dirs: &[PathBuf]) -> Result<serde_json::Value, FilesErr
         use std::io::Write;
         let mut f = cablespace_output::atomic::AtomicFile::create(out.join(RANKING))?;
         let io = |f: &cablespace_output::atomic::AtomicFile, e| FilesError::Output(f.error(e));
-        writeln!(f, "{RANKING_HEADER}").map_err(|e| io(&f, e))?;
+        writeln!(f, "{header}").map_err(|e| io(&f, e))?;
         for (r, row) in rows.iter().enumerate() {
             writeln!(f, "{},{}", r + 1, row.3).map_err(|e| io(&f, e))?;
         }
@@ -211,6 +218,17 @@ pub fn merge(out: &Path, dirs: &[PathBuf]) -> Result<serde_json::Value, FilesErr
         "pool_inserts",
     ] {
         merged["certificates_this_run"][k] = json!(sum(&|s| &s["certificates_this_run"][k]));
+    }
+    if merged["equilibrium_this_run"].is_object() {
+        for k in [
+            "points",
+            "screened",
+            "settled_by_local_solver",
+            "global_scans",
+            "pose_evaluations",
+        ] {
+            merged["equilibrium_this_run"][k] = json!(sum(&|s| &s["equilibrium_this_run"][k]));
+        }
     }
     let mut hist = vec![0u64; 20];
     for s in &summaries {
