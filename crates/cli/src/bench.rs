@@ -142,8 +142,9 @@ fn feasibility(
     let n_tests: usize = batches.iter().map(|b| b.problems.len()).sum();
     if !json {
         eprintln!(
-            "bench feasibility: {n_tests} tests ({n_arr} random arrangements × {} grid points, grid order), mode {mode}, tol {tol} N",
-            grid.len()
+            "bench feasibility: {n_tests} tests ({n_arr} random arrangements × {} grid points, grid order), mode {mode}, tol {tol}·t_max = {} N",
+            grid.len(),
+            eval.tol_newtons()
         );
     }
     // The reference margins, for agreement.
@@ -201,7 +202,9 @@ fn feasibility(
                 if m.is_nan() {
                     continue;
                 }
-                if m.abs() < tol {
+                // The problems are in the evaluator's units: m · F is in N.
+                let m = m * eval.units().force;
+                if m.abs() < eval.tol_newtons() {
                     boundary += 1;
                 } else if *c == (m > 0.0) {
                     agree += 1;

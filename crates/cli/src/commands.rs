@@ -260,7 +260,7 @@ pub fn workspace(
                 })
                 .collect();
             let v = serde_json::json!({
-                "id": id, "mode": mode, "algorithm": algorithm, "boundary_tolerance": tol,
+                "id": id, "mode": mode, "algorithm": algorithm, "boundary_tolerance": tol, "boundary_tolerance_n": eval.tol_newtons(),
                 "divisions": grid.divisions, "n_feasible": ws.n_feasible(), "ratio": ws.ratio(),
                 "margin_null_means": "-inf: the equalities have no solution (zero-length cable or wrench outside the range of W_TP)",
                 "points": rows,
@@ -299,11 +299,12 @@ pub fn workspace(
         crate::mcap_out::write_workspace_scene(path, &robot, &arr, &ws, 1, id)?;
     }
     eprintln!(
-        "arrangement {id}, mode {mode}, {} points: N_S = {}, R_S = {:.4} ({} boundary points, |s*| < {tol} N)",
+        "arrangement {id}, mode {mode}, {} points: N_S = {}, R_S = {:.4} ({} boundary points, |s*| < {} N = {tol}·t_max)",
         ws.points.len(),
         ws.n_feasible(),
         ws.ratio(),
-        ws.n_boundary(tol)
+        ws.n_boundary(eval.tol_newtons()),
+        eval.tol_newtons()
     );
     Ok(())
 }

@@ -109,10 +109,11 @@ pub struct EvalArgs {
     /// screen, SQP, coarse global scan) or `reference` (dense global scan of the tilt ball).
     #[arg(long, value_name = "NAME")]
     pub algorithm: Option<String>,
-    /// Boundary tolerance on the margin s* (N): points with |s*| below it are boundary
-    /// points, where two exact algorithms may disagree. A point counts as feasible when
-    /// s* > −tol.
-    #[arg(long, value_name = "NEWTONS", default_value_t = cablespace_feasibility::DEFAULT_TOL)]
+    /// Boundary tolerance on the margin s*, as a fraction of cables.tension_max (the
+    /// default 2e-7 is 1e-5 N for the built-in robot): points with |s*| < tol·t_max are
+    /// boundary points, where two exact algorithms may disagree. A point counts as
+    /// feasible when s* > −tol·t_max.
+    #[arg(long, value_name = "FRACTION", default_value_t = cablespace_feasibility::DEFAULT_TOL)]
     pub tol: f64,
 }
 

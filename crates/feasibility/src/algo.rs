@@ -81,6 +81,22 @@ pub struct Outcome {
     pub certificate: Option<Certificate>,
 }
 
+impl Outcome {
+    /// This outcome of a problem solved in units `u`, for the problem in its own units:
+    /// margin and tensions times F, the certificate converted back.
+    pub fn in_units_back(self, u: crate::Units) -> Outcome {
+        if u.is_one() {
+            return self;
+        }
+        Outcome {
+            verdict: self.verdict,
+            margin: self.margin.map(|s| s * u.force),
+            tensions: self.tensions.map(|t| t * u.force),
+            certificate: self.certificate.map(|c| u.certificate_back(c)),
+        }
+    }
+}
+
 /// Counters of an algorithm instance (see [`Feasibility::stats`]).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Stats {
@@ -132,18 +148,21 @@ pub trait Feasibility: Send {
     /// The registry name.
     fn name(&self) -> &'static str;
 
-    /// The verdict of `p` at boundary tolerance `tol` (≥ 0): feasible when s* ≥ tol,
-    /// infeasible when s* ≤ −tol, boundary in between.
+    /// The verdict of `p` at boundary tolerance `tol` (≥ 0, a fraction of `p.t_max`, like
+    /// every `tol` of this trait): feasible when s* ≥ tol·t_max, infeasible when
+    /// s* ≤ −tol·t_max, boundary in between. Every algorithm solves `p` in its units
+    /// ([`crate::Units`]), so its answers do not depend on the units `p` is given in.
     fn verdict(&mut self, p: &Problem, tol: f64) -> Result<Verdict, FeasibilityError>;
 
-    /// Whether the point counts (s* > −tol): the search's hot path. Fast algorithms run a
-    /// single test of the problem relaxed by `tol` (box `[t_min − tol, t_max + tol]`, band
-    /// `μ + tol·r_d`).
+    /// Whether the point counts (s* > −tol·t_max): the search's hot path. Fast algorithms
+    /// run a single test of the problem relaxed by `δ = tol·t_max` (box
+    /// `[t_min − δ, t_max + δ]`, band `μ + δ·r_d`).
     fn counts(&mut self, p: &Problem, tol: f64) -> Result<bool, FeasibilityError> {
         Ok(self.verdict(p, tol)?.counts())
     }
 
-    /// The margin s*: the exact LP value, −∞ when the equalities are inconsistent, never NaN.
+    /// The margin s* (in the unit of `p`'s tensions): the exact LP value, −∞ when the
+    /// equalities are inconsistent, never NaN.
     fn margin(&mut self, p: &Problem) -> Result<f64, FeasibilityError>;
 
     /// Verdict, margin, tensions (for points that count) and a certificate (for infeasible
@@ -398,7 +417,7 @@ pub fn check_tensions(p: &Problem, t: &Tensions, tol: f64, slack: f64) -> Result
     let rmax = (0..6)
         .map(|i| (res[i] - p.wrench[i]).abs())
         .fold(0.0, f64::max);
-    if !(rmax <= 1e-9 * scale.max(1.0) + slack) {
+    if !(rmax <= 1e-9 * scale.max(1e-2 * p.t_max) + slack) {
         return Err(format!("equality residual {rmax:e} (scale {scale:e})"));
     }
     if let Some(b) = &p.band {

@@ -169,7 +169,7 @@ impl FastSeidel {
         build_rows(p, &self.el8, tol, &mut self.rows8);
         let lo = p.t_min - tol;
         let hi = p.t_max + tol;
-        let eps = 1e-10 * p.t_max.max(1.0);
+        let eps = 1e-10 * p.t_max;
         let mid = 0.5 * (lo + hi);
         let mut z0 = [mid, mid];
         let mut warm = false;
@@ -181,7 +181,7 @@ impl FastSeidel {
         }
         match seidel2_ids(&self.rows8, lo, hi, eps, z0) {
             Lp2::Feasible(z, unmoved) => {
-                if !verify8(p, &self.el8, z, tol, 1e-9 * p.t_max.max(1.0)) {
+                if !verify8(p, &self.el8, z, tol, 1e-9 * p.t_max) {
                     let c = self.counts_full(p, tol)?;
                     self.last_infeasible = !c;
                     return Ok(c);
@@ -309,7 +309,7 @@ impl FastSeidel {
         lp.d = r;
         lp.m = 0;
         lp.nobj = 0;
-        lp.eps = 1e-10 * p.t_max.max(1.0);
+        lp.eps = 1e-10 * p.t_max;
         for j in 0..r {
             lp.lo[j] = lo;
             lp.hi[j] = hi;
@@ -382,7 +382,7 @@ impl FastSeidel {
                 add(-g[k][0], -g[k][1], mu + b.offset[k] + c[k]);
             }
         }
-        let eps = 1e-10 * p.t_max.max(1.0);
+        let eps = 1e-10 * p.t_max;
         let z = seidel2(&rows[..m], lo, hi, eps)?;
         let mut out = [0.0; MAX_CABLES];
         out[0] = z[0];
@@ -406,7 +406,7 @@ impl FastSeidel {
         match self.feasible_lp(p, tol) {
             Some(z) => {
                 let t = self.tensions(p.n, &z);
-                if check_tensions(p, &t, tol, 1e-9 * p.t_max.max(1.0)).is_ok() {
+                if check_tensions(p, &t, tol, 1e-9 * p.t_max).is_ok() {
                     Ok(true)
                 } else {
                     self.fallback_counts(p, tol)
@@ -441,7 +441,7 @@ impl FastSeidel {
         if d > MAXD {
             return self.fallback_margin(p);
         }
-        let scale = p.t_max.max(1.0);
+        let scale = p.t_max;
         let (c, g) = self.band_affine(p);
         let smax = 0.5 * (p.t_max - p.t_min);
         let mut big_m = 1e3 * scale;
@@ -674,6 +674,79 @@ fn seidel2(rows: &[[f64; 3]], lo: f64, hi: f64, eps: f64) -> Option<[f64; 2]> {
     Some(z)
 }
 
+impl FastSeidel {
+    /// [`Feasibility::verdict`] of a checked problem in its units.
+    fn verdict_u(&mut self, p: &Problem, tol: f64) -> Result<Verdict, FeasibilityError> {
+        let s = self.margin_full(p, tol)?.s;
+        Ok(Verdict::from_margin(s, tol))
+    }
+
+    /// [`Feasibility::counts`] of a checked problem in its units.
+    #[inline]
+    fn counts_u(&mut self, p: &Problem, tol: f64) -> Result<bool, FeasibilityError> {
+        match self.variant {
+            Variant::N8 | Variant::R2Reuse if p.n == N8 => {
+                self.counts8(p, tol, self.variant == Variant::R2Reuse, None)
+            }
+            _ => self.counts_full(p, tol),
+        }
+    }
+
+    /// [`Feasibility::counts_at`] of a checked problem in its units.
+    #[inline]
+    fn counts_at_u(
+        &mut self,
+        p: &Problem,
+        tol: f64,
+        slot: usize,
+    ) -> Result<bool, FeasibilityError> {
+        if !(self.variant == Variant::R2Reuse && p.n == N8) || slot >= MAX_SLOTS {
+            return self.counts_u(p, tol);
+        }
+        if slot >= self.slots.len() {
+            // Grows once per work unit size; never in the steady state.
+            self.slots.resize(slot + 1, [None; SLOT_CERTS]);
+        }
+        self.counts8(p, tol, true, Some(slot))
+    }
+
+    /// [`Feasibility::solve`] of a checked problem in its units.
+    fn solve_u(&mut self, p: &Problem, tol: f64) -> Result<Outcome, FeasibilityError> {
+        let sol = self.margin_full(p, tol)?;
+        let verdict = Verdict::from_margin(sol.s, tol);
+        Ok(Outcome {
+            verdict,
+            margin: Some(sol.s),
+            tensions: if verdict.counts() { sol.t } else { None },
+            certificate: if verdict == Verdict::Infeasible {
+                sol.cert
+            } else {
+                None
+            },
+        })
+    }
+
+    /// A `counts`-like call in the problem's units: `f` gets the problem in units and the
+    /// tolerance in its force unit (`tol · t_max`); the certificate behind a `false` is
+    /// converted back.
+    #[inline]
+    fn in_units<T>(
+        &mut self,
+        p: &Problem,
+        tol: f64,
+        f: impl FnOnce(&mut Self, &Problem, f64) -> Result<T, FeasibilityError>,
+    ) -> Result<T, FeasibilityError> {
+        let u = p.units();
+        if u.is_one() {
+            return f(self, p, tol * p.t_max);
+        }
+        let q = p.in_units(u);
+        let r = f(self, &q, tol * q.t_max);
+        self.last_cert = self.last_cert.map(|c| u.certificate_back(c));
+        r
+    }
+}
+
 impl Feasibility for FastSeidel {
     fn name(&self) -> &'static str {
         match self.variant {
@@ -688,8 +761,7 @@ impl Feasibility for FastSeidel {
         check_problem(p)?;
         check_tol(tol)?;
         self.stats.tests += 1;
-        let s = self.margin_full(p, tol)?.s;
-        Ok(Verdict::from_margin(s, tol))
+        self.in_units(p, tol, Self::verdict_u)
     }
 
     fn counts(&mut self, p: &Problem, tol: f64) -> Result<bool, FeasibilityError> {
@@ -697,27 +769,15 @@ impl Feasibility for FastSeidel {
         check_tol(tol)?;
         self.stats.tests += 1;
         self.last_cert = None;
-        match self.variant {
-            Variant::N8 | Variant::R2Reuse if p.n == N8 => {
-                self.counts8(p, tol, self.variant == Variant::R2Reuse, None)
-            }
-            _ => self.counts_full(p, tol),
-        }
+        self.in_units(p, tol, Self::counts_u)
     }
 
     fn counts_at(&mut self, p: &Problem, tol: f64, slot: usize) -> Result<bool, FeasibilityError> {
-        if !(self.variant == Variant::R2Reuse && p.n == N8) || slot >= MAX_SLOTS {
-            return self.counts(p, tol);
-        }
         check_problem_fast(p)?;
         check_tol(tol)?;
         self.stats.tests += 1;
         self.last_cert = None;
-        if slot >= self.slots.len() {
-            // Grows once per work unit size; never in the steady state.
-            self.slots.resize(slot + 1, [None; SLOT_CERTS]);
-        }
-        self.counts8(p, tol, true, Some(slot))
+        self.in_units(p, tol, |s, q, t| s.counts_at_u(q, t, slot))
     }
 
     fn forget(&mut self) {
@@ -732,25 +792,19 @@ impl Feasibility for FastSeidel {
     fn margin(&mut self, p: &Problem) -> Result<f64, FeasibilityError> {
         check_problem(p)?;
         self.stats.tests += 1;
-        Ok(self.margin_full(p, 0.0)?.s)
+        let u = p.units();
+        let q = p.in_units(u);
+        Ok(self.margin_full(&q, 0.0)?.s * u.force)
     }
 
     fn solve(&mut self, p: &Problem, tol: f64) -> Result<Outcome, FeasibilityError> {
         check_problem(p)?;
         check_tol(tol)?;
         self.stats.tests += 1;
-        let sol = self.margin_full(p, tol)?;
-        let verdict = Verdict::from_margin(sol.s, tol);
-        Ok(Outcome {
-            verdict,
-            margin: Some(sol.s),
-            tensions: if verdict.counts() { sol.t } else { None },
-            certificate: if verdict == Verdict::Infeasible {
-                sol.cert
-            } else {
-                None
-            },
-        })
+        let u = p.units();
+        let q = p.in_units(u);
+        let o = self.solve_u(&q, tol * q.t_max)?;
+        Ok(o.in_units_back(u))
     }
 
     fn reset(&mut self) {

@@ -503,7 +503,7 @@ pub(crate) fn cert_valid8(c: &Certificate, p: &Problem, tol: f64) -> bool {
     // whose tolerances are 1e-10..1e-9·t_max, could answer otherwise, and reuse must never
     // change an answer (the search carries certificates between arrangements, and its
     // results must not depend on which ones it had).
-    let strong = STRONG * p.t_max.max(1.0);
+    let strong = STRONG * p.t_max;
     let r_d = p.band.as_ref().map_or(0.0, |b| b.r_d);
     let ga = g.map(f64::abs);
     let gabs = ((ga[0] + ga[1]) + (ga[2] + ga[3])) + ((ga[4] + ga[5]) + (ga[6] + ga[7]));
@@ -650,7 +650,7 @@ pub(crate) fn verify8(p: &Problem, e: &Elim8, z: [f64; 2], tol: f64, slack: f64)
         smax += scale[i];
     }
     let smax = smax + p.wrench.amax();
-    ok &= rmax <= 1e-9 * smax.max(1.0) + slack;
+    ok &= rmax <= 1e-9 * smax.max(1e-2 * p.t_max) + slack;
     if let Some(b) = &p.band {
         let lim = b.mu + tol * b.r_d + slack;
         let s = b.w_sw.as_slice();

@@ -50,7 +50,7 @@ pub enum Verdict {
 }
 
 impl Verdict {
-    /// The verdict of a margin `s` with boundary tolerance `tol`.
+    /// The verdict of a margin `s` with boundary tolerance `tol` (in the margin's unit).
     pub fn from_margin(s: f64, tol: f64) -> Verdict {
         if s >= tol {
             Verdict::Feasible
@@ -67,8 +67,10 @@ impl Verdict {
     }
 }
 
-/// Default boundary tolerance on the margin s*, in newtons (WireX shrinks its box by 1e-5 N).
-pub const DEFAULT_TOL: f64 = 1e-5;
+/// Default boundary tolerance on the margin s*, as a fraction of t_max: 2e-7, i.e. 1e-5 N
+/// for the built-in robot's t_max = 50 N (WireX shrinks its box by 1e-5 N). Every `tol`
+/// argument of [`crate::Feasibility`] is such a fraction: the tests are scale-free.
+pub const DEFAULT_TOL: f64 = 2e-7;
 
 /// An error of a feasibility algorithm: never a verdict.
 #[derive(Debug, thiserror::Error, Clone, PartialEq)]
@@ -100,4 +102,126 @@ pub enum FeasibilityError {
         /// The registry's names, comma-separated.
         known: String,
     },
+}
+
+/// The units a [`Problem`] is solved in: a force unit near `t_max` and a length unit near
+/// its moment arms, both powers of two (so that changing units is exact in floating point
+/// and a problem and its rescaled copy give bit-for-bit the same answers, scaled).
+///
+/// Every algorithm solves `p` in `p.units()` ([`Problem::units`], [`Problem::in_units`]):
+/// tensions by the force unit F, moments by F·L, moment arms (rows 3..6 of W_TP, W_SW, r_d)
+/// by L. All their internal thresholds are then relative to `t_max` and to the columns.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Units {
+    /// F (N): the power of two nearest `t_max`.
+    pub force: f64,
+    /// L (m): 1 when the largest moment arm is within `[2⁻⁶, 2⁶]`, else the power of two
+    /// nearest it (rows of forces and of moments are then of like size for the pivoting).
+    pub length: f64,
+}
+
+impl Units {
+    /// No change of units.
+    pub const ONE: Units = Units {
+        force: 1.0,
+        length: 1.0,
+    };
+
+    /// Whether these are the units the problem is given in.
+    #[inline]
+    pub fn is_one(&self) -> bool {
+        self.force == 1.0 && self.length == 1.0
+    }
+
+    /// A certificate of the problem in these units, for the problem in its own units
+    /// (`y` of the moment rows and `λ` divided by L; the force unit cancels).
+    pub fn certificate_back(&self, c: crate::Certificate) -> crate::Certificate {
+        let il = 1.0 / self.length;
+        let mut y = c.y;
+        for i in 3..6 {
+            y[i] *= il;
+        }
+        crate::Certificate {
+            y,
+            lambda: c.lambda * il,
+        }
+    }
+}
+
+/// The power of two nearest `x` (> 0, finite) in the log scale, exponent within ±1000.
+#[inline]
+pub fn pow2_near(x: f64) -> f64 {
+    if (std::f64::consts::FRAC_1_SQRT_2..std::f64::consts::SQRT_2).contains(&x) {
+        return 1.0;
+    }
+    let e = x.log2().round();
+    if !e.is_finite() {
+        return 1.0;
+    }
+    2f64.powi(e.clamp(-1000.0, 1000.0) as i32)
+}
+
+/// Moment arms within `[2⁻⁶, 2⁶]` (and zero) keep length unit 1.
+const ARM_RANGE: std::ops::RangeInclusive<f64> = 0.015625..=64.0;
+
+/// The length unit of a problem (or robot) whose largest moment arm is `arm`.
+#[inline]
+pub fn length_unit(arm: f64) -> f64 {
+    if arm == 0.0 || ARM_RANGE.contains(&arm) || !arm.is_finite() {
+        1.0
+    } else {
+        pow2_near(arm)
+    }
+}
+
+impl Problem {
+    /// The units this problem is solved in (see [`Units`]); [`Units::ONE`] for a problem
+    /// built in units (the search's problems are). Assumes a checked problem.
+    #[inline]
+    pub fn units(&self) -> Units {
+        let mut arm: f64 = 0.0;
+        let d = self.w_tp.as_slice();
+        for j in 0..self.n.min(MAX_CABLES) {
+            let c = &d[6 * j + 3..6 * j + 6];
+            arm = arm.max(c[0].abs()).max(c[1].abs()).max(c[2].abs());
+        }
+        Units {
+            force: pow2_near(self.t_max),
+            length: length_unit(arm),
+        }
+    }
+
+    /// This problem in units `u`: tensions and forces divided by F, moments by F·L, moment
+    /// arms by L. Exact (powers of two) unless an entry under- or overflows.
+    pub fn in_units(&self, u: Units) -> Problem {
+        let inf = 1.0 / u.force;
+        let il = 1.0 / u.length;
+        let mut q = *self;
+        for j in 0..self.n.min(MAX_CABLES) {
+            for i in 3..6 {
+                q.w_tp[(i, j)] *= il;
+            }
+        }
+        for i in 0..6 {
+            q.wrench[i] *= inf;
+        }
+        for i in 3..6 {
+            q.wrench[i] *= il;
+        }
+        q.t_min *= inf;
+        q.t_max *= inf;
+        if let Some(b) = q.band.as_mut() {
+            for j in 0..self.n.min(MAX_CABLES) {
+                for k in 0..3 {
+                    b.w_sw[(k, j)] *= il;
+                }
+            }
+            b.offset *= inf;
+            b.offset *= il;
+            b.mu *= inf;
+            b.mu *= il;
+            b.r_d *= il;
+        }
+        q
+    }
 }

@@ -78,7 +78,7 @@ impl Reference {
         }
     }
 
-    /// Solve the margin LP of `p` (assumed checked).
+    /// Solve the margin LP of `p` (assumed checked, and in its units: [`Problem::units`]).
     pub(crate) fn solve_lp(&mut self, p: &Problem) -> Result<RefSolution, FeasibilityError> {
         let n = p.n;
         let nv = n + 1;
@@ -185,7 +185,7 @@ impl Reference {
                     });
                 }
                 // Our own check: t within [t_min + s, t_max − s] up to 1e-6, band, residual.
-                let scale = p.t_max.max(s.abs()).max(1.0);
+                let scale = p.t_max.max(s.abs());
                 let slack = 1e-6 * scale;
                 let mut shifted = *p;
                 shifted.t_min = p.t_min + s;
@@ -246,9 +246,11 @@ impl Reference {
         check_tol(tol)?;
         self.stats.tests += 1;
         self.stats.full_solves += 1;
-        let r = self.solve_lp(p)?;
-        let verdict = Verdict::from_margin(r.margin, tol);
-        Ok(Outcome {
+        let u = p.units();
+        let q = p.in_units(u);
+        let r = self.solve_lp(&q)?;
+        let verdict = Verdict::from_margin(r.margin, tol * q.t_max);
+        let o = Outcome {
             verdict,
             margin: Some(r.margin),
             tensions: if verdict.counts() { r.t } else { None },
@@ -257,7 +259,8 @@ impl Reference {
             } else {
                 None
             },
-        })
+        };
+        Ok(o.in_units_back(u))
     }
 }
 
@@ -275,7 +278,7 @@ fn check_loose(p: &Problem, t: &Tensions, slack: f64) -> Result<(), String> {
                 }
                 rmax = rmax.max(r.abs());
             }
-            if rmax <= 1e-6 * scale.max(1.0) {
+            if rmax <= 1e-6 * scale.max(1e-2 * p.t_max) {
                 Ok(())
             } else {
                 Err(e)
@@ -299,7 +302,8 @@ impl Feasibility for Reference {
         check_problem(p)?;
         self.stats.tests += 1;
         self.stats.full_solves += 1;
-        Ok(self.solve_lp(p)?.margin)
+        let u = p.units();
+        Ok(self.solve_lp(&p.in_units(u))?.margin * u.force)
     }
 
     fn solve(&mut self, p: &Problem, tol: f64) -> Result<Outcome, FeasibilityError> {

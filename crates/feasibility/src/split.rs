@@ -50,13 +50,15 @@ pub struct SplitCert {
 
 impl SplitCert {
     /// Prepares `c` for the problems that share `p`'s wrench, bounds and band (`p`'s
-    /// columns are not read), relaxed by `tol`. `None` when anything is not finite. In
+    /// columns are not read), relaxed by `tol` (a fraction of t_max, as for
+    /// [`crate::Feasibility::counts`]). `None` when anything is not finite. In
     /// platform mode (`p.band` is `None`) `λ` is ignored.
     pub fn new(c: &Certificate, p: &Problem, tol: f64) -> Option<SplitCert> {
+        let tol = tol * p.t_max;
         let lo = p.t_min - tol;
         let hi = p.t_max + tol;
         let y: [f64; 6] = c.y.into();
-        let strong = STRONG * p.t_max.max(1.0);
+        let strong = STRONG * p.t_max;
         let mut lhs = 0.0;
         let mut guard = 0.0;
         for i in 0..6 {

@@ -15,10 +15,10 @@ type PyCertificate = (Py<PyArray1<f64>>, Py<PyArray1<f64>>);
 /// The answer of ``cablespace.feasible``. Truthy when the pose counts as feasible.
 #[pyclass(frozen, module = "cablespace._core", name = "FeasibilityResult")]
 pub struct PyFeasibilityResult {
-    /// Whether the point counts (s* > −tol): the test the search counts with.
+    /// Whether the point counts (s* > −tol·t_max): the test the search counts with.
     #[pyo3(get)]
     feasible: bool,
-    /// ``"feasible"`` (s* ≥ tol), ``"infeasible"`` (s* ≤ −tol) or ``"boundary"``.
+    /// ``"feasible"`` (s* ≥ tol·t_max), ``"infeasible"`` (s* ≤ −tol·t_max) or ``"boundary"``.
     #[pyo3(get)]
     verdict: &'static str,
     /// The margin s* (N), −inf when the equalities have no solution; None when the
@@ -88,7 +88,8 @@ fn vector<const N: usize>(obj: &Bound<'_, PyAny>, what: &str) -> Result<[f64; N]
 /// ``W``: (6, n) with 1 ≤ n ≤ 16 (W_TP); ``w``: (6,), the wrench the cables must produce
 /// (−w_g); ``band``: W_SW (3, n), m_e (3,), μ ≥ 0, r_d ≥ 0, or None (platform mode);
 /// ``algorithm``: a name of ``cablespace.algorithms()`` (default ``"seidel2"``); ``tol``:
-/// the boundary tolerance on the margin s* (N). ``Robot.problem`` gives these arguments
+/// the boundary tolerance on the margin s*, a fraction of ``t_max`` (|s*| < tol·t_max is
+/// a boundary point). ``Robot.problem`` gives these arguments
 /// for an arrangement and a point. Runs with the GIL released.
 #[pyfunction]
 #[pyo3(signature = (W, w, t_min, t_max, band = None, algorithm = None, *, tol = DEFAULT_TOL))]

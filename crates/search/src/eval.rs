@@ -5,7 +5,9 @@
 //! [`Evaluator`] tabulates them once per grid point and shares them across all arrangements:
 //! building W_TP for an arrangement is then a gather of n_c columns.
 
-use cablespace_feasibility::{Band, Feasibility, FeasibilityError, MAX_CABLES, Problem};
+use cablespace_feasibility::{
+    Band, Feasibility, FeasibilityError, MAX_CABLES, Problem, Units, length_unit, pow2_near,
+};
 use cablespace_model::{Arrangement, Grid, Mode, Robot};
 use nalgebra::{SMatrix, Vector3, Vector6};
 use std::sync::atomic::{AtomicU32, AtomicU64, Ordering};
@@ -22,7 +24,11 @@ pub struct Evaluator {
     robot: Robot,
     mode: Mode,
     grid: Grid,
+    /// The boundary tolerance: a fraction of t_max.
     tol: f64,
+    /// The units the problems are built in (MODEL.md §5: a problem and its rescaled copy
+    /// have the same verdicts; the algorithms' thresholds are made for unit scale).
+    units: Units,
     n_anchors: usize,
     /// `(exit · n_a + anchor) · n_points + point` → column; `None` for a zero-length cable.
     /// Point-fastest: an arrangement walking the grid reads n_c sequential streams, which
@@ -46,8 +52,16 @@ pub struct Evaluation {
 }
 
 impl Evaluator {
-    /// Tabulates the columns for `robot` on `grid` in `mode` with boundary tolerance `tol`.
+    /// Tabulates the columns for `robot` on `grid` in `mode` with boundary tolerance `tol`
+    /// (a fraction of t_max: points with |s*| < tol·t_max are boundary points).
+    ///
+    /// The problems are built in the robot's units ([`Units`]): tensions and forces divided
+    /// by the power of two F nearest t_max, moment arms by a power of two L when the plate's
+    /// size is far from 1 m. Margins are converted back to newtons by the callers
+    /// ([`Evaluator::units`]).
     pub fn new(robot: &Robot, mode: Mode, grid: &Grid, tol: f64) -> Evaluator {
+        let units = robot_units(robot);
+        let il = 1.0 / units.length;
         let n_exits = robot.exits.len();
         let n_anchors = robot.anchors.len();
         let entries = grid.len() * n_exits * n_anchors;
@@ -56,7 +70,10 @@ impl Evaluator {
             let mut t = Vec::with_capacity(entries);
             for e in 0..n_exits {
                 for a in 0..n_anchors {
-                    t.extend(grid.points().map(|p| robot.cable_column(e, a, &p)));
+                    t.extend(
+                        grid.points()
+                            .map(|p| robot.cable_column(e, a, &p).map(|c| arms(c, il))),
+                    );
                 }
             }
             t
@@ -86,12 +103,14 @@ impl Evaluator {
             t_min: robot.tension_min,
             t_max: robot.tension_max,
             band,
-        };
+        }
+        .in_units(units);
         Evaluator {
             robot: robot.clone(),
             mode,
             grid: grid.clone(),
             tol,
+            units,
             n_anchors,
             table,
             template,
@@ -119,9 +138,19 @@ impl Evaluator {
         &self.grid
     }
 
-    /// The boundary tolerance on s* (N).
+    /// The boundary tolerance, a fraction of t_max (what the algorithms get).
     pub fn tol(&self) -> f64 {
         self.tol
+    }
+
+    /// The boundary tolerance on s* in newtons (`tol · t_max`).
+    pub fn tol_newtons(&self) -> f64 {
+        self.tol * self.robot.tension_max
+    }
+
+    /// The units of the problems: a margin of the algorithms times `units().force` is in N.
+    pub fn units(&self) -> Units {
+        self.units
     }
 
     /// The problem with everything but W_TP filled in.
@@ -159,7 +188,8 @@ impl Evaluator {
             Some(table) => table[(exit * self.n_anchors + anchor) * self.grid.len() + point],
             None => self
                 .robot
-                .cable_column(exit, anchor, &self.grid.point(point)),
+                .cable_column(exit, anchor, &self.grid.point(point))
+                .map(|c| arms(c, 1.0 / self.units.length)),
         }
     }
 
@@ -168,7 +198,7 @@ impl Evaluator {
     pub fn fill_at(&self, p: &mut Problem, arr: &Arrangement, x: &Vector3<f64>) -> bool {
         for (i, (&e, &a)) in arr.exits.iter().zip(&arr.anchors).enumerate() {
             match self.robot.cable_column(e, a, x) {
-                Some(c) => p.w_tp.set_column(i, &c),
+                Some(c) => p.w_tp.set_column(i, &arms(c, 1.0 / self.units.length)),
                 None => return false,
             }
         }
@@ -215,4 +245,29 @@ impl Evaluator {
             pruned: false,
         })
     }
+}
+
+/// The units of a robot's problems: F the power of two nearest t_max, L from the largest
+/// anchor radius (1 unless it is outside `[2⁻⁶, 2⁶]` m), as [`Problem::units`] would find.
+pub fn robot_units(robot: &Robot) -> Units {
+    let arm = robot
+        .anchors
+        .iter()
+        .map(|a| a.position.norm())
+        .fold(0.0, f64::max);
+    Units {
+        force: pow2_near(robot.tension_max),
+        length: length_unit(arm),
+    }
+}
+
+/// A W_TP column with its moment rows divided by the length unit (`il` = 1/L).
+#[inline]
+fn arms(mut c: Vector6<f64>, il: f64) -> Vector6<f64> {
+    if il != 1.0 {
+        for i in 3..6 {
+            c[i] *= il;
+        }
+    }
+    c
 }

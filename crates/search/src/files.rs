@@ -70,7 +70,7 @@ pub struct RunKey {
     pub grid: ([f64; 3], [f64; 3], [u32; 3]),
     /// Algorithm name.
     pub algorithm: String,
-    /// Boundary tolerance (N).
+    /// Boundary tolerance (a fraction of t_max).
     pub tol: f64,
     /// `--top`.
     pub top: Option<usize>,
@@ -579,6 +579,7 @@ fn summary_json(
         "grid": grid_json(eval),
         "algorithm": ctx.key.algorithm,
         "boundary_tolerance": eval.tol(),
+        "boundary_tolerance_n": eval.tol_newtons(),
         "top": ctx.key.top,
         "counts": {
             "arrangements_total": state.total,
@@ -627,7 +628,7 @@ fn summary_json(
             "exits": b.exits,
             "n_feasible": b.n_feasible,
             "ratio": b.ratio,
-            "boundary_points": best_ws.map(|w| w.n_boundary(eval.tol())),
+            "boundary_points": best_ws.map(|w| w.n_boundary(eval.tol_newtons())),
             "mean_tilt_deg": state.mean_tilt_deg(b.id),
             "max_tilt_deg": best_ws.and_then(|w| w.equilibria.iter().flatten().map(|e| e.tilt.to_degrees()).reduce(f64::max)),
         })),

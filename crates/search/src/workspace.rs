@@ -34,7 +34,7 @@ impl Workspace {
         self.n_feasible() as f64 / self.points.len() as f64
     }
 
-    /// Number of boundary points (|s*| < tol).
+    /// Number of boundary points (|s*| < tol, `tol` in N: [`Evaluator::tol_newtons`]).
     pub fn n_boundary(&self, tol: f64) -> usize {
         self.margin.iter().filter(|m| m.abs() < tol).count()
     }
@@ -61,7 +61,7 @@ pub fn workspace(
         ws.points.push([x.x, x.y, x.z]);
         if eval.fill(&mut p, arr, i) {
             let counts = algo.counts(&p, eval.tol())?;
-            let margin = algo.margin(&p)?;
+            let margin = algo.margin(&p)? * eval.units().force;
             ws.feasible.push(counts);
             ws.margin.push(if margin.is_nan() {
                 f64::NEG_INFINITY
