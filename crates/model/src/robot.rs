@@ -457,7 +457,7 @@ impl Robot {
                 format!("must be in (0, 90] degrees, got {tilt_max_deg}"),
             ));
         }
-        Ok(Robot {
+        let robot = Robot {
             name: raw.name.clone(),
             gravity,
             frame_min,
@@ -480,7 +480,9 @@ impl Robot {
                 tilt_max_deg,
             },
             toml: ct.text.clone(),
-        })
+        };
+        check_supported_ranges(ct, &robot)?;
+        Ok(robot)
     }
 
     /// n_c = 2·n_loops + n_SC.
@@ -572,6 +574,156 @@ impl Robot {
     pub fn anchor_world(&self, k: usize, p: &Vector3<f64>) -> Vector3<f64> {
         p + self.rotation * self.anchors[k].position
     }
+}
+
+/// The ranges of values the engine supports (README "Supported ranges"): outside them a
+/// config is refused, inside every verdict is right (tested at their edges against the
+/// reference). D is the frame's diagonal, W = m·|g| the weight.
+pub mod ranges {
+    /// t_max / W ≥ this.
+    pub const TMAX_OVER_WEIGHT_MIN: f64 = 1e-3;
+    /// t_max / W ≤ this: beyond, the boundary band (tol·t_max) is no longer small against
+    /// the weight, and cancellations of tensions that large swamp it.
+    pub const TMAX_OVER_WEIGHT_MAX: f64 = 1e4;
+    /// (t_max − t_min) / t_max ≥ this: the tension box is not a sliver.
+    pub const TENSION_WIDTH_MIN: f64 = 1e-3;
+    /// D ≥ this (m).
+    pub const FRAME_DIAGONAL_MIN: f64 = 1e-3;
+    /// D ≤ this (m).
+    pub const FRAME_DIAGONAL_MAX: f64 = 1e4;
+    /// Exits and the workspace box lie within this many D of the frame's centre.
+    pub const FAR_OVER_D: f64 = 10.0;
+    /// Anchor radii |b_k| and the centre of mass |c| are at most D; the wrist radii lie in
+    /// `[SMALL_OVER_D·D, D]`.
+    pub const SMALL_OVER_D: f64 = 1e-6;
+    /// |m_e| and μ are at most this many t_max·D.
+    pub const MOMENT_OVER_TMAX_D: f64 = 1e4;
+}
+
+/// Refuses a robot outside the supported ranges ([`ranges`]), naming the key and the range.
+fn check_supported_ranges(ct: &ConfigText, r: &Robot) -> Result<(), ConfigError> {
+    use ranges::*;
+    let e = |key: &str, msg: String| Err(ct.error(key, msg));
+    let g = r.gravity.norm();
+    if g == 0.0 {
+        return e(
+            "gravity",
+            "must not be zero: tensions are measured against the weight m·|g|".into(),
+        );
+    }
+    let weight = r.mass * g;
+    if weight == 0.0 {
+        return e(
+            "platform.mass",
+            "must be > 0: tensions are measured against the weight m·|g|".into(),
+        );
+    }
+    let (t_min, t_max) = (r.tension_min, r.tension_max);
+    let ratio = t_max / weight;
+    if !(TMAX_OVER_WEIGHT_MIN..=TMAX_OVER_WEIGHT_MAX).contains(&ratio) {
+        return e(
+            "cables.tension_max",
+            format!(
+                "t_max / (m·|g|) = {ratio:.3e} is outside the supported range \
+                 [{TMAX_OVER_WEIGHT_MIN:e}, {TMAX_OVER_WEIGHT_MAX:e}] (t_max = {t_max} N, \
+                 weight {weight:.6e} N)"
+            ),
+        );
+    }
+    if (t_max - t_min) < TENSION_WIDTH_MIN * t_max {
+        return e(
+            "cables.tension_min",
+            format!(
+                "(t_max − t_min) / t_max = {:.3e} is below the supported minimum \
+                 {TENSION_WIDTH_MIN:e} (t_min = {t_min}, t_max = {t_max})",
+                (t_max - t_min) / t_max
+            ),
+        );
+    }
+    let d = (r.frame_max - r.frame_min).norm();
+    if !(FRAME_DIAGONAL_MIN..=FRAME_DIAGONAL_MAX).contains(&d) {
+        return e(
+            "frame.max",
+            format!(
+                "the frame's diagonal D = {d:e} m is outside the supported range \
+                 [{FRAME_DIAGONAL_MIN:e}, {FRAME_DIAGONAL_MAX:e}] m"
+            ),
+        );
+    }
+    let centre = 0.5 * (r.frame_max + r.frame_min);
+    let far = FAR_OVER_D * d;
+    let near = |key: &str, x: &Vector3<f64>| {
+        let dist = (x - centre).norm();
+        if dist > far {
+            e(
+                key,
+                format!(
+                    "lies {dist:e} m from the frame's centre; the supported range is up to \
+                     {FAR_OVER_D} D = {far:e} m"
+                ),
+            )
+        } else {
+            Ok(())
+        }
+    };
+    for (j, x) in r.exits.iter().enumerate() {
+        near(&format!("exit[{j}].position"), &x.position)?;
+    }
+    near("workspace.min", &r.workspace.grid.min)?;
+    near("workspace.max", &r.workspace.grid.max)?;
+    let within_d = |key: &str, what: &str, v: f64| {
+        if v > d {
+            e(
+                key,
+                format!(
+                    "{what} = {v:e} m exceeds the frame's diagonal D = {d:e} m (supported: ≤ D)"
+                ),
+            )
+        } else {
+            Ok(())
+        }
+    };
+    for (k, a) in r.anchors.iter().enumerate() {
+        within_d(
+            &format!("anchor[{k}].position"),
+            "the anchor's distance to the plate centre",
+            a.position.norm(),
+        )?;
+    }
+    within_d("platform.center_of_mass", "|c|", r.center_of_mass.norm())?;
+    let w = &r.wrist;
+    for (key, v) in [
+        ("wrist.sphere_radius", w.sphere_radius),
+        ("wrist.omniwheel_radius", w.omniwheel_radius),
+        ("wrist.drum_radius", w.drum_radius),
+    ] {
+        let lo = SMALL_OVER_D * d;
+        if !(lo..=d).contains(&v) {
+            return e(
+                key,
+                format!(
+                    "{v:e} m is outside the supported range [{SMALL_OVER_D:e} D, D] = \
+                     [{lo:e}, {d:e}] m"
+                ),
+            );
+        }
+    }
+    let mmax = MOMENT_OVER_TMAX_D * t_max * d;
+    for (key, v) in [
+        ("wrist.external_moment", w.external_moment.norm()),
+        ("wrist.moment_tolerance", w.moment_tolerance),
+    ] {
+        if v > mmax {
+            return e(
+                key,
+                format!(
+                    "{v:e} N m exceeds the supported maximum {MOMENT_OVER_TMAX_D:e}·t_max·D = \
+                     {mmax:e} N m"
+                ),
+            );
+        }
+    }
+    Ok(())
 }
 
 /// Largest cable count the model accepts (matches the feasibility crate's `MAX_CABLES`).
