@@ -3,6 +3,7 @@
 mod cli;
 mod equilibrium;
 mod mcap;
+mod metamorphic;
 mod search;
 mod workspace;
 

@@ -16,7 +16,8 @@ fn check(robot: &Robot, mode: Mode, ids: &[u64]) {
             let w = workspace(&eval, &arr, algo.as_mut()).unwrap();
             for i in 0..w.points.len() {
                 assert!(!w.margin[i].is_nan());
-                if r.margin[i].abs() < DEFAULT_TOL || w.margin[i].abs() < DEFAULT_TOL {
+                if r.margin[i].abs() < eval.tol_newtons() || w.margin[i].abs() < eval.tol_newtons()
+                {
                     continue;
                 }
                 assert_eq!(
@@ -124,7 +125,7 @@ fn search_path_with_certificates_across_arrangements_agrees_with_reference() {
             let arr = robot.arrangement(id).unwrap();
             let ev = eval.evaluate(&arr, fast.as_mut(), None).unwrap();
             let r = workspace(&eval, &arr, reference.as_mut()).unwrap();
-            let boundary = r.n_boundary(DEFAULT_TOL);
+            let boundary = r.n_boundary(eval.tol_newtons());
             let diff = (ev.n_feasible as i64 - r.n_feasible() as i64).unsigned_abs() as usize;
             assert!(
                 diff <= boundary,
@@ -190,7 +191,7 @@ fn block_evaluation_equals_one_arrangement_at_a_time() {
                     let r = workspace(&eval, arr, reference.as_mut()).unwrap();
                     let diff = (ev.n_feasible as i64 - r.n_feasible() as i64).unsigned_abs();
                     assert!(
-                        diff as usize <= r.n_boundary(DEFAULT_TOL),
+                        diff as usize <= r.n_boundary(eval.tol_newtons()),
                         "{mode} mode, arrangement {}: block N_S {} vs reference {}",
                         c * chunk + k as u64,
                         ev.n_feasible,
