@@ -12,10 +12,10 @@
 //!
 //! `cargo bench --bench feasibility` (filter e.g. `-- platform/seidel2-reuse`).
 
-use cablespace::feasibility::testgen::Rng;
 use cablespace::feasibility::{DEFAULT_TOL, Feasibility, Problem, registry};
 use cablespace::model::{Mode, Robot};
 use cablespace::search::Evaluator;
+use cablespace::search::cases::Rng;
 use criterion::{BatchSize, Criterion, Throughput, criterion_group, criterion_main};
 use std::hint::black_box;
 use std::time::Duration;

@@ -1,5 +1,6 @@
 //! End-to-end tests of the `cablespace` binary and the engine behind it.
 
+mod agreement;
 mod cli;
 mod equilibrium;
 mod mcap;

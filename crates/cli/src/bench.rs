@@ -2,8 +2,9 @@
 
 use crate::commands::{load_robot, resolve};
 use crate::{CmdResult, ConfigArgs, EvalArgs, Failure};
-use cablespace_feasibility::testgen::Rng;
 use cablespace_feasibility::{Problem, by_name, registry};
+use cablespace_model::Mode;
+use cablespace_search::cases::Rng;
 use cablespace_search::search::{chunk_ids, chunk_len};
 use cablespace_search::{BlockScratch, Evaluator};
 use clap::Subcommand;
@@ -58,6 +59,14 @@ pub enum BenchCommand {
         /// Number of cases.
         #[arg(long, default_value_t = 100_000)]
         cases: usize,
+        #[command(flatten)]
+        config: ConfigArgs,
+        /// Mode of the cases (`platform` or `hybrid`). Default: both, case by case.
+        #[arg(long, value_name = "MODE")]
+        mode: Option<String>,
+        /// Boundary tolerance, a fraction of t_max (as `--tol` of `workspace`).
+        #[arg(long, value_name = "FRACTION", default_value_t = cablespace_feasibility::DEFAULT_TOL)]
+        tol: f64,
         /// Seed.
         #[arg(long, default_value_t = 1)]
         seed: u64,
@@ -76,7 +85,14 @@ pub fn run(cmd: BenchCommand) -> CmdResult {
             seed,
             json,
         } => feasibility(samples, &config, &eval, seed, json),
-        BenchCommand::Agreement { cases, seed, json } => agreement(cases, seed, json),
+        BenchCommand::Agreement {
+            cases,
+            config,
+            mode,
+            tol,
+            seed,
+            json,
+        } => agreement(cases, &config, mode.as_deref(), tol, seed, json),
         BenchCommand::Equilibrium {
             samples,
             cases,
@@ -334,12 +350,33 @@ fn feasibility(
     Ok(())
 }
 
-fn agreement(cases: usize, seed: u64, json: bool) -> CmdResult {
-    use cablespace_feasibility::testgen::{AgreementReport, agreement_run};
+fn agreement(
+    cases: usize,
+    config: &ConfigArgs,
+    mode: Option<&str>,
+    tol: f64,
+    seed: u64,
+    json: bool,
+) -> CmdResult {
+    use cablespace_feasibility::{AgreementReport, Referee};
+    use cablespace_search::cases::Generator;
     use rayon::prelude::*;
     if cases == 0 {
         return Err(Failure::input("--cases: must be at least 1"));
     }
+    if !(tol.is_finite() && tol >= 0.0) {
+        return Err(Failure::input(format!(
+            "--tol: must be a finite number ≥ 0, got {tol}"
+        )));
+    }
+    let robot = load_robot(config)?;
+    let modes: Vec<Mode> = match mode {
+        Some(m) => vec![
+            m.parse()
+                .map_err(|e| Failure::input(format!("--mode: {e}")))?,
+        ],
+        None => vec![Mode::Platform, Mode::Hybrid],
+    };
     // Blocks of cases with seeds derived from --seed, run in parallel and summed: the
     // result does not depend on the thread count.
     const BLOCK: usize = 5_000;
@@ -349,52 +386,53 @@ fn agreement(cases: usize, seed: u64, json: bool) -> CmdResult {
         .into_par_iter()
         .map(|b| {
             let n = BLOCK.min(cases - b * BLOCK);
-            agreement_run(
-                n,
-                seed.wrapping_mul(1_000_003).wrapping_add(b as u64),
-                &[],
-                cablespace_feasibility::DEFAULT_TOL,
-            )
+            let block_seed = seed.wrapping_mul(1_000_003).wrapping_add(b as u64);
+            let mut generator = Generator::new(&robot, &modes, block_seed, tol);
+            let mut referee = Referee::new(&[], tol)?;
+            for _ in 0..n {
+                referee.check(&generator.next_case());
+            }
+            Ok(referee.report())
         })
-        .collect::<Result<_, _>>()
+        .collect::<Result<_, cablespace_feasibility::FeasibilityError>>()
         .map_err(|e| Failure::runtime(e.to_string()))?;
     let mut total = reports[0].clone();
     for r in &reports[1..] {
         total.absorb(r);
     }
     let wall = start.elapsed().as_secs_f64();
-    let bad: u64 = total
-        .algorithms
-        .iter()
-        .map(|a| a.disagreements + a.nans + a.invalid_outputs)
-        .sum();
     if json {
         let v = serde_json::json!({
+            "robot": robot.name,
+            "modes": modes.iter().map(|m| m.as_str()).collect::<Vec<_>>(),
+            "boundary_tolerance": tol,
             "cases": total.cases,
             "seed": seed,
+            "passed": total.passed(),
             "wall_time_s": wall,
             "reference_errors": total.reference_errors,
             "reference_verdicts": {"feasible": total.reference_verdicts[0], "infeasible": total.reference_verdicts[1], "boundary": total.reference_verdicts[2]},
             "kinds": {"walk": total.kinds[0], "near_boundary": total.kinds[1], "degenerate": total.kinds[2]},
             "algorithms": total.algorithms.iter().map(|a| serde_json::json!({
-                "name": a.name, "disagreements": a.disagreements, "margin_mismatches": a.margin_mismatches,
-                "nans": a.nans, "invalid_outputs": a.invalid_outputs, "errors": a.errors,
-                "certificates_checked": a.certificates, "fallbacks": a.stats.fallbacks, "examples": a.examples,
+                "name": a.name, "agree": a.agree, "disagree": a.disagree, "boundary": a.boundary,
+                "errors": a.errors, "invalid_tensions": a.invalid_tensions,
+                "invalid_certificates": a.invalid_certificates, "passed": a.passed(),
+                "margin_mismatches": a.margin_mismatches,
+                "certificates_checked": a.certificates, "fallbacks": a.stats.fallbacks,
+                "examples": a.examples,
             })).collect::<Vec<_>>(),
         });
         println!("{}", serde_json::to_string(&v).expect("json"));
     } else {
+        println!("robot {}, modes {modes:?}, tol {tol}·t_max", robot.name);
         print!("{total}");
-        for a in &total.algorithms {
-            for e in &a.examples {
-                println!("  {}: {e}", a.name);
-            }
-        }
         println!("{:.1} s", wall);
     }
-    if bad > 0 {
+    if !total.passed() {
+        let bad: u64 =
+            total.algorithms.iter().map(|a| a.failures()).sum::<u64>() + total.reference_errors;
         return Err(Failure::runtime(format!(
-            "{bad} disagreements, NaNs or invalid outputs"
+            "not passed: {bad} disagreements, errors (reference included), invalid tensions or invalid certificates"
         )));
     }
     Ok(())

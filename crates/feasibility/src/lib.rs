@@ -28,6 +28,7 @@
 // `!(x <= y)` is used on purpose throughout: it is true for NaN, which must fail checks.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+mod agreement;
 mod algo;
 mod elim;
 mod fast;
@@ -36,8 +37,8 @@ mod problem;
 mod reference;
 pub mod seidel;
 mod split;
-pub mod testgen;
 
+pub use agreement::*;
 pub use algo::*;
 pub use fast::{FastSeidel, Variant};
 pub use problem::*;

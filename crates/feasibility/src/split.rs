@@ -168,7 +168,112 @@ mod tests {
     use super::SplitCert;
     use crate::fast8::cert_valid8;
     use crate::problem::DEFAULT_TOL;
-    use crate::testgen::{Rng, certified_cases, swap_column};
+    use crate::{Band, Certificate, FastSeidel, Feasibility, MAX_CABLES, Problem, Variant};
+    use nalgebra::{SMatrix, Vector3, Vector6};
+
+    /// SplitMix64.
+    struct Rng(u64);
+    impl Rng {
+        fn new(seed: u64) -> Self {
+            Rng(seed ^ 0x9E37_79B9_7F4A_7C15)
+        }
+        fn next_u64(&mut self) -> u64 {
+            self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut z = self.0;
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            z ^ (z >> 31)
+        }
+        fn range(&mut self, a: f64, b: f64) -> f64 {
+            a + (b - a) * ((self.next_u64() >> 11) as f64 / (1u64 << 53) as f64)
+        }
+        fn below(&mut self, n: usize) -> usize {
+            (self.next_u64() % n as u64) as usize
+        }
+    }
+
+    /// A random 8-cable problem: cables from random exits above to random anchors of a
+    /// plate (no robot model here: the certificate algebra does not care), a weight, and
+    /// in hybrid mode a random wrist map.
+    fn random_problem(rng: &mut Rng, band: bool) -> Problem {
+        let mut w_tp = SMatrix::<f64, 6, MAX_CABLES>::zeros();
+        let mut w_sw = SMatrix::<f64, 3, MAX_CABLES>::zeros();
+        let x = Vector3::new(
+            rng.range(-1.0, 1.0),
+            rng.range(-1.0, 1.0),
+            rng.range(0.0, 3.0),
+        );
+        for j in 0..8 {
+            let a = Vector3::new(rng.range(-2.0, 2.0), rng.range(-2.0, 2.0), 3.0);
+            let b = Vector3::new(
+                rng.range(-0.2, 0.2),
+                rng.range(-0.2, 0.2),
+                rng.range(-0.05, 0.05),
+            );
+            let u = (a - x - b).normalize();
+            let m = b.cross(&u);
+            w_tp.set_column(j, &Vector6::new(u.x, u.y, u.z, m.x, m.y, m.z));
+            if j < 6 {
+                let s = if j % 2 == 0 { 0.02 } else { -0.02 };
+                w_sw.set_column(
+                    j,
+                    &(Vector3::new(
+                        rng.range(-1.0, 1.0),
+                        rng.range(-1.0, 1.0),
+                        rng.range(-1.0, 1.0),
+                    ) * s),
+                );
+            }
+        }
+        Problem {
+            n: 8,
+            w_tp,
+            wrench: Vector6::new(
+                0.0,
+                0.0,
+                18.3,
+                rng.range(-0.5, 0.5),
+                rng.range(-0.5, 0.5),
+                0.0,
+            ),
+            t_min: 1.0,
+            t_max: 50.0,
+            band: band.then_some(Band {
+                w_sw,
+                offset: Vector3::zeros(),
+                mu: [0.0, 0.01, 0.1][rng.below(3)],
+                r_d: 0.02,
+            }),
+        }
+    }
+
+    /// Infeasible random problems with the certificate `seidel2-reuse` answered with.
+    fn certified_cases(seed: u64, tol: f64, cases: usize) -> Vec<(Problem, Certificate)> {
+        let mut rng = Rng::new(seed);
+        let mut fast = FastSeidel::new(Variant::R2Reuse);
+        let mut out = Vec::new();
+        for _ in 0..cases {
+            let band = rng.below(2) == 0;
+            let p = random_problem(&mut rng, band);
+            fast.reset();
+            if fast.counts(&p, tol) == Ok(false)
+                && let Some(c) = fast.last_certificate()
+            {
+                out.push((p, c));
+            }
+        }
+        out
+    }
+
+    /// `p` with its column `j` replaced by column `i` of `donor`.
+    fn swap_column(p: &Problem, donor: &Problem, j: usize, i: usize) -> Problem {
+        let mut q = *p;
+        q.w_tp.set_column(j, &donor.w_tp.column(i).into_owned());
+        if let (Some(bq), Some(bd)) = (q.band.as_mut(), donor.band.as_ref()) {
+            bq.w_sw.set_column(j, &bd.w_sw.column(i).into_owned());
+        }
+        q
+    }
 
     /// The split form decides exactly as the algorithm's own check, on the problem the
     /// certificate came from and on problems with columns of other cases swapped in; and in
@@ -194,7 +299,11 @@ mod tests {
                     swap_column(p, d, rng.below(8), rng.below(8))
                 };
                 let a = split.holds(&q);
-                assert_eq!(a, cert_valid8(&c, &q, tol), "case {compared}, swap {k}");
+                assert_eq!(
+                    a,
+                    cert_valid8(&c, &q, tol * q.t_max),
+                    "case {compared}, swap {k}"
+                );
                 compared += 1;
                 held += a as u64;
             }

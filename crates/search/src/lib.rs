@@ -4,6 +4,7 @@
 #![deny(missing_docs)]
 
 pub mod block;
+pub mod cases;
 pub mod eval;
 pub mod files;
 pub mod merge;

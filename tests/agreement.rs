@@ -1,16 +1,58 @@
-//! Agreement of every algorithm with `reference` on generated cases.
+//! Agreement of every algorithm with `reference` on cases of the built-in robot (and of
+//! variants of it) built by the model.
 
-use cablespace_feasibility::testgen::agreement_run;
-use cablespace_feasibility::{DEFAULT_TOL, by_name, registry};
+use cablespace::feasibility::{DEFAULT_TOL, Referee, by_name, registry};
+use cablespace::model::{Mode, Robot};
+use cablespace::search::cases::Generator;
+
+fn robot() -> Robot {
+    Robot::preset("ls2n-psw").unwrap()
+}
+
+const MODES: [Mode; 2] = [Mode::Platform, Mode::Hybrid];
 
 #[test]
 fn all_algorithms_agree_with_reference() {
-    let rep = agreement_run(3000, 42, &[], DEFAULT_TOL).expect("run");
+    let mut generator = Generator::new(&robot(), &MODES, 42, DEFAULT_TOL);
+    let mut referee = Referee::new(&[], DEFAULT_TOL).unwrap();
+    for _ in 0..3000 {
+        referee.check(&generator.next_case());
+    }
+    let rep = referee.report();
     println!("{rep}");
-    assert!(rep.ok(), "{rep}");
+    assert!(rep.passed(), "{rep}");
     assert!(
-        rep.reference_verdicts[0] > 100 && rep.reference_verdicts[1] > 100,
+        rep.reference_verdicts[0] > 50 && rep.reference_verdicts[1] > 100,
         "{rep}"
+    );
+    assert!(rep.kinds.iter().all(|&k| k > 20), "{rep}");
+}
+
+/// "Passed" means no disagreement, error, invalid tensions or invalid certificate, and a
+/// reference verdict on every case; boundary cases are no failure.
+#[test]
+fn passed_counts_failures() {
+    let mut a = cablespace::feasibility::AlgorithmReport::default();
+    assert!(a.passed());
+    for k in 0..4 {
+        let mut b = a.clone();
+        match k {
+            0 => b.disagree = 1,
+            1 => b.errors = 1,
+            2 => b.invalid_tensions = 1,
+            _ => b.invalid_certificates = 1,
+        }
+        assert!(!b.passed());
+    }
+    a.boundary = 10;
+    assert!(a.passed(), "boundary cases are no failure");
+    let rep = cablespace::feasibility::AgreementReport {
+        reference_errors: 1,
+        ..Default::default()
+    };
+    assert!(
+        !rep.passed(),
+        "a case without a reference verdict fails the run"
     );
 }
 
@@ -28,9 +70,8 @@ fn registry_and_unknown_names() {
 /// LP in (z, s)) on many generated cases, near-boundary and degenerate ones included.
 #[test]
 fn n8_path_agrees_with_general_path() {
-    use cablespace_feasibility::testgen::Generator;
     let tol = DEFAULT_TOL;
-    let mut generator = Generator::new(7, tol);
+    let mut generator = Generator::new(&robot(), &MODES, 7, tol);
     let mut general = by_name("seidel").unwrap();
     let mut algs = [
         by_name("seidel8").unwrap(),
@@ -52,11 +93,12 @@ fn n8_path_agrees_with_general_path() {
             .map(|a| a.counts(p, tol).expect("counts"))
             .collect();
         // counts is the relaxed test: it must be true when s* ≥ 0 and false when s* ≤ −2 tol.
-        let zone = 1e-6 * s.abs().max(1.0);
-        if s > -0.5 * tol + zone || s < -1.5 * tol - zone {
+        let delta = tol * p.t_max;
+        let zone = 1e-6 * s.abs() + 1e-8 * p.t_max;
+        if s > -0.5 * delta + zone || s < -1.5 * delta - zone {
             checked += 1;
             for (a, c) in algs.iter().zip(&counts) {
-                assert_eq!(*c, s > -tol, "{} at s* = {s:e}: {p:?}", a.name());
+                assert_eq!(*c, s > -delta, "{} at s* = {s:e}: {p:?}", a.name());
             }
         }
         n8 += (p.n == 8) as u64;
@@ -74,8 +116,7 @@ fn reused_certificates_never_change_an_answer() {
     // `counts_at` carries certificates between unrelated problems at the same slot; it must
     // answer exactly as `counts` without them, near the boundary too (the search's results
     // may not depend on which certificates it happened to hold).
-    use cablespace_feasibility::testgen::Generator;
-    let mut gen_ = Generator::new(77, DEFAULT_TOL);
+    let mut gen_ = Generator::new(&robot(), &MODES, 77, DEFAULT_TOL);
     let mut with = by_name("seidel2-reuse").unwrap();
     let mut without = by_name("seidel8").unwrap();
     let mut disagreements = 0;
@@ -102,10 +143,10 @@ fn reused_certificates_never_change_an_answer() {
 /// point.
 #[test]
 fn split_certificates_are_sound_on_other_columns() {
-    use cablespace_feasibility::SplitCert;
-    use cablespace_feasibility::testgen::{Rng, certified_cases, swap_column};
+    use cablespace::feasibility::SplitCert;
+    use cablespace::search::cases::{Rng, certified_cases, swap_column};
     let tol = DEFAULT_TOL;
-    let cases = certified_cases(11, tol, 20_000);
+    let cases = certified_cases(&robot(), 11, tol, 20_000);
     let mut rng = Rng::new(5);
     let mut general = by_name("seidel").unwrap();
     let (mut tried, mut held) = (0u64, 0u64);
@@ -125,7 +166,10 @@ fn split_certificates_are_sound_on_other_columns() {
             if split.holds(&q) {
                 held += 1;
                 let s = general.margin(&q).unwrap();
-                assert!(s < -tol, "split certificate holds but the margin is {s}");
+                assert!(
+                    s < -tol * q.t_max,
+                    "split certificate holds but the margin is {s}"
+                );
             }
         }
     }
