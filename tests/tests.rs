@@ -5,6 +5,7 @@ mod cli;
 mod equilibrium;
 mod mcap;
 mod metamorphic;
+mod random_robots;
 mod search;
 mod workspace;
 
