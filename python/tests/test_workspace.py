@@ -36,8 +36,9 @@ def test_workspace_options(robot: Robot) -> None:
     assert a.mode == "platform" and len(a) == 4 * 3 * 2 and a.algorithm == "seidel"
     b = robot.workspace(5, mode="platform", divisions="3,2,1", algorithm="seidel2")
     np.testing.assert_array_equal(a.feasible, b.feasible)
-    # The feasible points count: margin > -tol.
-    np.testing.assert_array_equal(a.feasible, a.margin > -a.tol)
+    # The feasible points count: margin > -tol·t_max (tol is a fraction of t_max).
+    t_max = robot.tension_bounds[1]
+    np.testing.assert_array_equal(a.feasible, a.margin > -a.tol * t_max)
 
 
 def test_workspace_matches_search(robot: Robot, reduced_result: SearchResult) -> None:

@@ -44,7 +44,7 @@ pub fn evaluate_tilt(
     for point in 0..grid.len() {
         let p = grid.point(point);
         let found = solver
-            .solve(&setup, &p, eval.tol())
+            .solve(&setup, &p, eval.tol_newtons())
             .map_err(|source| TiltError {
                 point,
                 x: p.x,
