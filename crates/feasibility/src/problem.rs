@@ -179,15 +179,18 @@ impl Problem {
     /// built in units (the search's problems are). Assumes a checked problem.
     #[inline]
     pub fn units(&self) -> Units {
-        let mut arm: f64 = 0.0;
+        // Three independent running maxima (one dependent chain would cost ~25 ns).
+        let mut a = [0.0f64; 3];
         let d = self.w_tp.as_slice();
         for j in 0..self.n.min(MAX_CABLES) {
             let c = &d[6 * j + 3..6 * j + 6];
-            arm = arm.max(c[0].abs()).max(c[1].abs()).max(c[2].abs());
+            for k in 0..3 {
+                a[k] = a[k].max(c[k].abs());
+            }
         }
         Units {
             force: pow2_near(self.t_max),
-            length: length_unit(arm),
+            length: length_unit(a[0].max(a[1]).max(a[2])),
         }
     }
 
