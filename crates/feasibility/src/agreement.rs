@@ -8,8 +8,10 @@
 //! tensions and no invalid certificate; a run has passed ([`AgreementReport::passed`])
 //! when every algorithm has and the reference gave a verdict on every case.
 
-use crate::algo::{Feasibility, Stats, by_name, check_tensions};
+use crate::algorithm::{Feasibility, Stats};
 use crate::problem::{FeasibilityError, Problem, Verdict};
+use crate::registry::by_name;
+use crate::validate::check_tensions;
 
 /// The kinds of cases.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]

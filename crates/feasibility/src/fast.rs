@@ -8,10 +8,8 @@
 //! ill-conditioned elimination must be backed by a verified Farkas certificate. Failures go
 //! to the `reference` solver and are counted as fallbacks.
 
-use crate::algo::{
-    Certificate, Feasibility, Outcome, Stats, check_problem, check_problem_fast, check_tensions,
-    check_tol,
-};
+use crate::algorithm::{Feasibility, Outcome, Stats};
+use crate::certificate::Certificate;
 use crate::elim::{Elim, eliminate, solve_dense};
 use crate::fast8::{
     CertPrefilter, Elim8, Lp2, N8, Rows8, build_rows, cert_valid8, certificate8, eliminate_full,
@@ -20,6 +18,7 @@ use crate::fast8::{
 use crate::problem::{FeasibilityError, MAX_CABLES, Problem, Tensions, Verdict};
 use crate::reference::Reference;
 use crate::seidel::{Lp, MAXD, NONE};
+use crate::validate::{check_problem, check_problem_fast, check_tensions, check_tol};
 use nalgebra::{Vector3, Vector6};
 
 /// Which member of the family.
@@ -29,7 +28,7 @@ pub enum Variant {
     General,
     /// Dedicated 2-D LP when `r = 2`, generic otherwise.
     R2,
-    /// `R2` with the specialised `n = 8` path ([`crate::fast8`]), no reuse.
+    /// `R2` with the specialised `n = 8` path (`fast8.rs`), no reuse.
     N8,
     /// `N8` plus reuse: the previous point's Farkas certificates (checked before any
     /// factorisation after an infeasible point) and its free tensions as the LP's start.

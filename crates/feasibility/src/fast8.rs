@@ -17,7 +17,7 @@
 //! [`cert_valid8`] checks a stored certificate at a new point in ~70 flops and no
 //! factorisation.
 
-use crate::algo::Certificate;
+use crate::certificate::Certificate;
 use crate::elim::{Elim, eliminate, solve_dense};
 use crate::problem::Problem;
 use crate::split::{GUARD, STRONG};

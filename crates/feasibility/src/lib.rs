@@ -24,23 +24,54 @@
 //!
 //! Redundancy above [`seidel::MAXD`] (margin: `MAXD − 1`) goes to `reference` (counted as
 //! a fallback).
+//!
+//! Units and tolerance: every algorithm solves a problem in its [`Units`] (powers of two
+//! near t_max and the moment arms, [`Problem::units`], [`Problem::in_units`]), and every
+//! `tol` is a fraction of t_max ([`DEFAULT_TOL`]), so the answers are scale-free.
+//!
+//! Files, one concept each:
+//! - `problem.rs`: [`Problem`], [`Band`], [`Verdict`], [`Units`], errors;
+//! - `algorithm.rs`: the [`Feasibility`] trait, [`Outcome`], [`Stats`];
+//! - `registry.rs`: name → constructor ([`registry`], [`by_name`], [`DEFAULT_ALGORITHM`]);
+//! - `certificate.rs`: [`Certificate`], the Farkas inequality and its check;
+//! - `validate.rs`: [`check_problem`], [`check_problem_fast`], [`check_tensions`];
+//! - `reference.rs`: [`Reference`] (clarabel, with its retries);
+//! - `elim.rs`, `seidel.rs`: elimination with full pivoting and the d-dimensional Seidel LP;
+//! - `fast.rs`: [`FastSeidel`], the family `seidel`, `seidel2`, `seidel8`, `seidel2-reuse`;
+//! - `fast8.rs`: the n = 8 kernel (static-basis elimination, 2-D LP naming its
+//!   contradictory rows, certificate from them, verification);
+//! - `split.rs`: [`SplitCert`], certificates checked column by column (the search's pools);
+//! - `agreement.rs`: [`Referee`] and the one definition of "passed".
+//!
+//! The hot path of the search: `cablespace_search::search` → `Evaluator::evaluate_block`
+//! (`block.rs` of that crate: per-point pools of [`SplitCert`]s decide most tests) →
+//! [`Feasibility::counts_at`] of [`FastSeidel`] (`fast.rs`: `counts_at` → `in_units`, a
+//! no-op for the search's problems, which are built in units → `counts_at_u` → `counts8`:
+//! slot and recent certificates by `fast8::cert_valid8`, then `fast8::eliminate_static`,
+//! `build_rows`, `seidel2_ids`, `verify8` or `certificate8`).
 
 // `!(x <= y)` is used on purpose throughout: it is true for NaN, which must fail checks.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 mod agreement;
-mod algo;
+mod algorithm;
+mod certificate;
 mod elim;
 mod fast;
 mod fast8;
 mod problem;
 mod reference;
+mod registry;
 pub mod seidel;
 mod split;
+mod validate;
 
 pub use agreement::*;
-pub use algo::*;
+pub use algorithm::*;
+pub use certificate::Certificate;
 pub use fast::{FastSeidel, Variant};
 pub use problem::*;
 pub use reference::Reference;
+pub use registry::*;
 pub use split::SplitCert;
+pub use validate::{check_problem, check_problem_fast, check_tensions};

@@ -1,9 +1,9 @@
 //! The `reference` algorithm: the margin LP solved by clarabel (interior point).
 
-use crate::algo::{
-    Certificate, Feasibility, Outcome, Stats, check_problem, check_tensions, check_tol,
-};
+use crate::algorithm::{Feasibility, Outcome, Stats};
+use crate::certificate::Certificate;
 use crate::problem::{FeasibilityError, Problem, Tensions, Verdict};
+use crate::validate::{check_problem, check_tensions, check_tol};
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
     DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT,

@@ -21,7 +21,7 @@
 //! look-ups and additions, or against a whole subtree of arrangements that share a prefix
 //! of exits with one comparison (an upper bound of the remaining terms).
 
-use crate::algo::Certificate;
+use crate::certificate::Certificate;
 use crate::problem::Problem;
 use nalgebra::{Vector3, Vector6};
 
