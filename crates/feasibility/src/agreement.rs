@@ -13,6 +13,9 @@ use crate::problem::{FeasibilityError, Problem, Verdict};
 use crate::registry::by_name;
 use crate::validate::check_tensions;
 
+/// Margins below `−DEEP · t_max` are compared by sign only (see [`Referee::check`]).
+pub const DEEP: f64 = 1e6;
+
 /// The kinds of cases.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum CaseKind {
@@ -53,7 +56,8 @@ pub struct AlgorithmReport {
     pub invalid_tensions: u64,
     /// Certificates of `solve` that fail [`crate::Certificate::is_valid`].
     pub invalid_certificates: u64,
-    /// Of the disagreements, those of the margin alone (beyond 1e-6 relative).
+    /// Of the disagreements, those of the margin alone (beyond 1e-6 relative; margins
+    /// below −[`DEEP`]·t_max, −∞ included, by sign only).
     pub margin_mismatches: u64,
     /// Certificates returned by `solve` (and checked).
     pub certificates: u64,
@@ -288,8 +292,15 @@ impl Referee {
                     fail(r, "margin NaN".into());
                 }
                 Ok(s) => {
-                    if s.is_finite() != s_ref.is_finite()
-                        || (s.is_finite() && (s - s_ref).abs() > 1e-6 * s_ref.abs().max(p.t_max))
+                    // Below −DEEP·t_max (−∞ included) margins are compared by sign only: the
+                    // equalities then need tensions so far beyond t_max that whether they
+                    // are consistent at all is decided by rounding (the reference found
+                    // −1e9·t_max where the exact answer is −∞).
+                    let deep = |x: f64| x < -DEEP * p.t_max;
+                    if !(deep(s) && deep(s_ref))
+                        && (s.is_finite() != s_ref.is_finite()
+                            || (s.is_finite()
+                                && (s - s_ref).abs() > 1e-6 * s_ref.abs().max(p.t_max)))
                     {
                         wrong = true;
                         r.margin_mismatches += 1;
