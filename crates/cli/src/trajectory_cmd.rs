@@ -261,7 +261,9 @@ fn level(
         };
         let mut problem = *eval.template();
         let found = if eval.fill_at(&mut problem, arr, &sample.position) {
-            distribute(&problem, method).map_err(|e| Failure::runtime(format!("t = {t} s: {e}")))?
+            // The evaluator builds problems in its units; tensions are wanted in N.
+            distribute(&eval.in_si(&problem), method)
+                .map_err(|e| Failure::runtime(format!("t = {t} s: {e}")))?
         } else {
             None
         };

@@ -4,7 +4,7 @@
 
 use crate::eval::Evaluator;
 use cablespace_feasibility::{
-    Case, CaseKind, Certificate, FastSeidel, Feasibility, Problem, Tensions, Units, Variant,
+    Case, CaseKind, Certificate, FastSeidel, Feasibility, Problem, Tensions, Variant,
 };
 use cablespace_model::{Arrangement, Mode, Robot};
 use nalgebra::{Vector3, Vector6};
@@ -112,11 +112,7 @@ impl Generator {
         if !si {
             return p;
         }
-        let u = self.evals[e].units();
-        p.in_units(Units {
-            force: 1.0 / u.force,
-            length: 1.0 / u.length,
-        })
+        self.evals[e].in_si(&p)
     }
 
     fn refill(&mut self) {

@@ -153,6 +153,18 @@ impl Evaluator {
         self.units
     }
 
+    /// A problem of this evaluator ([`Evaluator::template`], [`Evaluator::fill`]) in SI
+    /// units (N, m): for callers that read its tensions (exact, powers of two).
+    pub fn in_si(&self, p: &Problem) -> Problem {
+        if self.units.is_one() {
+            return *p;
+        }
+        p.in_units(Units {
+            force: 1.0 / self.units.force,
+            length: 1.0 / self.units.length,
+        })
+    }
+
     /// The problem with everything but W_TP filled in.
     pub fn template(&self) -> &Problem {
         &self.template
