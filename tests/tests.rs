@@ -1,8 +1,11 @@
 //! End-to-end tests of the `cablespace` binary and the engine behind it.
 
+mod agreement;
 mod cli;
 mod equilibrium;
 mod mcap;
+mod metamorphic;
+mod random_robots;
 mod search;
 mod workspace;
 

@@ -23,7 +23,8 @@ pub fn run(args: &ConfigArgs, samples: usize, cases: u64, seed: u64, json: bool)
     let robot = load_robot(args)?;
     let arr0 = robot.arrangement(0).map_err(Failure::input)?;
     Setup::new(&robot, &arr0).map_err(|e| Failure::input(e.to_string()))?;
-    let tol = cablespace_feasibility::DEFAULT_TOL;
+    // The tilt solvers take their tolerance in newtons: the default fraction of t_max.
+    let tol = cablespace_feasibility::DEFAULT_TOL * robot.tension_max;
     let grid = &robot.workspace.grid;
     let total = robot.arrangements().count();
     let mut rng = Rng::new(seed);

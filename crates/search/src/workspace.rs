@@ -34,7 +34,7 @@ impl Workspace {
         self.n_feasible() as f64 / self.points.len() as f64
     }
 
-    /// Number of boundary points (|s*| < tol).
+    /// Number of boundary points (|s*| < tol, `tol` in N: [`Evaluator::tol_newtons`]).
     pub fn n_boundary(&self, tol: f64) -> usize {
         self.margin.iter().filter(|m| m.abs() < tol).count()
     }
@@ -62,7 +62,7 @@ pub fn workspace(
         ws.points.push([x.x, x.y, x.z]);
         if eval.fill(&mut p, arr, i) {
             let counts = algo.counts(&p, eval.tol())?;
-            let margin = algo.margin(&p)?;
+            let margin = algo.margin(&p)? * eval.units().force;
             ws.feasible.push(counts);
             // −∞ is a margin (the equalities have no solution); NaN breaks the contract
             // of `Feasibility::margin` and is reported, never written to a file.
@@ -105,7 +105,7 @@ pub fn tilt_workspace(
     for point in 0..grid.len() {
         let p = grid.point(point);
         let found = solver
-            .solve(&setup, &p, eval.tol())
+            .solve(&setup, &p, eval.tol_newtons())
             .map_err(|source| TiltError {
                 point,
                 x: p.x,

@@ -277,6 +277,7 @@ fn summary(
         },
         algorithm: ctx.key.algorithm.clone(),
         boundary_tolerance: eval.tol(),
+        boundary_tolerance_n: eval.tol_newtons(),
         top: ctx.key.top,
         counts: Counts {
             arrangements_total: state.total,
@@ -336,7 +337,7 @@ fn summary(
             exits: b.exits.clone(),
             n_feasible: b.n_feasible,
             ratio: b.ratio,
-            boundary_points: best_ws.map(|w| w.n_boundary(eval.tol())),
+            boundary_points: best_ws.map(|w| w.n_boundary(eval.tol_newtons())),
             mean_tilt_deg: state.mean_tilt_deg(b.id),
             max_tilt_deg: best_ws.and_then(|w| {
                 w.equilibria

@@ -23,7 +23,7 @@ pub struct RunKey {
     pub grid: ([f64; 3], [f64; 3], [u32; 3]),
     /// Algorithm name.
     pub algorithm: String,
-    /// Boundary tolerance (N).
+    /// Boundary tolerance (a fraction of t_max).
     pub tol: f64,
     /// `--top`.
     pub top: Option<usize>,

@@ -26,8 +26,10 @@ pub struct Summary {
     pub grid: GridInfo,
     /// Algorithm name.
     pub algorithm: String,
-    /// Boundary tolerance (N).
+    /// Boundary tolerance (a fraction of t_max).
     pub boundary_tolerance: f64,
+    /// The same in newtons (tol·t_max).
+    pub boundary_tolerance_n: f64,
     /// `--top`.
     pub top: Option<usize>,
     /// Arrangement counts.
