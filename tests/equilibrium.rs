@@ -350,3 +350,56 @@ fn trajectory_level_distributions() {
     ]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
 }
+
+#[test]
+fn workspace_tensions_are_verified_distributions() {
+    for (mode, method) in [("hybrid", "max-margin"), ("platform", "min-norm")] {
+        let o = cablespace(&[
+            "workspace",
+            "1207608",
+            "--divisions",
+            "4",
+            "--mode",
+            mode,
+            "--tensions",
+            "--distribution",
+            method,
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let text = String::from_utf8(o.stdout).unwrap();
+        let mut lines = text.lines();
+        assert_eq!(
+            lines.next(),
+            Some(
+                "x,y,z,feasible,margin,ten_L1a,ten_L1b,ten_L2a,ten_L2b,ten_L3a,ten_L3b,ten_S1,ten_S2"
+            )
+        );
+        let mut feasible = 0;
+        for l in lines {
+            let f: Vec<&str> = l.split(',').collect();
+            assert_eq!(f.len(), 13, "{l}");
+            if f[3] == "1" {
+                feasible += 1;
+                let t: Vec<f64> = f[5..].iter().map(|x| x.parse().unwrap()).collect();
+                assert!(
+                    t.iter().all(|x| (1.0 - 1e-5..=50.0 + 1e-5).contains(x)),
+                    "{l}"
+                );
+                if method == "max-margin" {
+                    // The margin LP's tensions sit the margin away from the nearest bound.
+                    let margin: f64 = f[4].parse().unwrap();
+                    let least = t
+                        .iter()
+                        .map(|x| (x - 1.0).min(50.0 - x))
+                        .fold(f64::INFINITY, f64::min);
+                    assert!((least - margin).abs() < 1e-5, "{l}");
+                }
+            } else {
+                assert!(f[5..].iter().all(|x| x.is_empty()), "{l}");
+            }
+        }
+        assert!(feasible > 0);
+    }
+    let o = cablespace(&["workspace", "0", "--mode", "equilibrium", "--tensions"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+}

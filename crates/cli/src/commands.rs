@@ -223,9 +223,16 @@ pub fn workspace(
     format: Format,
     out: Option<&Path>,
     mcap: Option<&Path>,
+    tensions: Option<&str>,
 ) -> CmdResult {
     let robot = load_robot(args)?;
     let id = parse_id(&robot, id)?;
+    let method = tensions
+        .map(|m| {
+            m.parse::<cablespace_trajectory::distribution::Method>()
+                .map_err(|e| Failure::input(format!("--distribution: {e}")))
+        })
+        .transpose()?;
     let RunSettings {
         mode,
         grid,
@@ -236,11 +243,35 @@ pub fn workspace(
     let eval = Evaluator::new(&robot, mode, &grid, tol);
     let arr = robot.arrangement(id).map_err(Failure::input)?;
     if mode == Mode::Equilibrium {
+        if method.is_some() {
+            return Err(Failure::input(
+                "--tensions: equilibrium mode writes the tensions of every equilibrium already (ten_<cable>)",
+            ));
+        }
         return tilt_workspace(&robot, &eval, &arr, &algorithm, format, out, mcap);
     }
     let mut algo = by_name(&algorithm).map_err(Failure::input)?;
     let ws = cablespace_search::workspace(&eval, &arr, algo.as_mut())
         .map_err(|e| Failure::runtime(format!("arrangement {id}: {e}")))?;
+    // --tensions: a verified distribution at every feasible point (in N: the evaluator's
+    // problems are in its own units).
+    let n_cables = robot.cable_count();
+    let dist: Vec<Option<cablespace_feasibility::Tensions>> = match method {
+        None => Vec::new(),
+        Some(m) => {
+            let mut v = Vec::with_capacity(ws.points.len());
+            let mut problem = *eval.template();
+            for i in 0..ws.points.len() {
+                v.push(if ws.feasible[i] && eval.fill(&mut problem, &arr, i) {
+                    cablespace_trajectory::distribution::distribute(&eval.in_si(&problem), m)
+                        .map_err(|e| Failure::runtime(format!("point {i}: {e}")))?
+                } else {
+                    None
+                });
+            }
+            v
+        }
+    };
     let text = match format {
         Format::Json => {
             let rows: Vec<_> = ws
@@ -248,9 +279,17 @@ pub fn workspace(
                 .iter()
                 .zip(&ws.feasible)
                 .zip(&ws.margin)
-                .map(|((p, f), m)| {
-                    serde_json::json!({"x": p[0], "y": p[1], "z": p[2], "feasible": f,
-                        "margin": if m.is_finite() { serde_json::json!(m) } else { serde_json::Value::Null }})
+                .enumerate()
+                .map(|(i, ((p, f), m))| {
+                    let mut row = serde_json::json!({"x": p[0], "y": p[1], "z": p[2], "feasible": f,
+                        "margin": if m.is_finite() { serde_json::json!(m) } else { serde_json::Value::Null }});
+                    if method.is_some() {
+                        row["tensions"] = match dist[i] {
+                            Some(t) => serde_json::json!(t.iter().take(n_cables).collect::<Vec<_>>()),
+                            None => serde_json::Value::Null,
+                        };
+                    }
+                    row
                 })
                 .collect();
             let v = serde_json::json!({
@@ -264,14 +303,36 @@ pub fn workspace(
         Format::Csv => {
             let mut s = String::with_capacity(ws.points.len() * 48);
             s.push_str(cablespace_output::csv::WORKSPACE_HEADER);
+            if method.is_some() {
+                for c in robot.cable_names() {
+                    s.push_str(",ten_");
+                    s.push_str(&c);
+                }
+            }
             s.push('\n');
-            for ((p, f), m) in ws.points.iter().zip(&ws.feasible).zip(&ws.margin) {
+            for (i, ((p, f), m)) in ws
+                .points
+                .iter()
+                .zip(&ws.feasible)
+                .zip(&ws.margin)
+                .enumerate()
+            {
                 for c in p {
                     s.push_str(&fmt_f64(*c).expect("finite"));
                     s.push(',');
                 }
                 s.push_str(if *f { "1," } else { "0," });
                 s.push_str(&fmt_f64(*m).map_err(|_| Failure::runtime("NaN margin"))?);
+                if method.is_some() {
+                    for k in 0..n_cables {
+                        s.push(',');
+                        if let Some(t) = &dist[i] {
+                            s.push_str(
+                                &fmt_f64(t[k]).map_err(|_| Failure::runtime("NaN tension"))?,
+                            );
+                        }
+                    }
+                }
                 s.push('\n');
             }
             s
@@ -293,7 +354,7 @@ pub fn workspace(
         crate::mcap_out::write_workspace_scene(path, &robot, &arr, &ws, 1, id)?;
     }
     eprintln!(
-        "arrangement {id}, mode {mode}, {} points: N_S = {}, R_S = {:.4} ({} boundary points, |s*| < {} N = {tol}·t_max)",
+        "arrangement {id}, mode {mode}, {} points: N_S = {}, R_S = {:.4} ({} boundary points, |s*| < {:.3e} N = {tol:e}·t_max)",
         ws.points.len(),
         ws.n_feasible(),
         ws.ratio(),

@@ -177,6 +177,19 @@ enum Command {
         /// Also write a Foxglove scene of the arrangement and its workspace (MCAP).
         #[arg(long, value_name = "FILE")]
         mcap: Option<PathBuf>,
+        /// Platform and hybrid modes: add the tensions `ten_<cable>` (N) of every feasible
+        /// point (empty elsewhere), with the method of --distribution.
+        #[arg(long)]
+        tensions: bool,
+        /// With --tensions: `max-margin` (the margin LP's tensions, default) or `min-norm`
+        /// (the least 2-norm tensions within the bounds).
+        #[arg(
+            long,
+            value_name = "METHOD",
+            default_value = "max-margin",
+            requires = "tensions"
+        )]
+        distribution: String,
     },
     /// Evaluate every arrangement in parallel and rank them by R_S; writes ranking.csv,
     /// summary.json and best_workspace.csv to DIR.
@@ -233,7 +246,17 @@ fn dispatch(cli: Cli) -> CmdResult {
             format,
             out,
             mcap,
-        } => commands::workspace(&id, &config, &eval, format, out.as_deref(), mcap.as_deref()),
+            tensions,
+            distribution,
+        } => commands::workspace(
+            &id,
+            &config,
+            &eval,
+            format,
+            out.as_deref(),
+            mcap.as_deref(),
+            tensions.then_some(distribution.as_str()),
+        ),
         Command::Search(args) => commands::search(&args),
         Command::Merge { out, dirs } => commands::merge(&out, &dirs),
         Command::Bench(b) => bench::run(b),
