@@ -338,18 +338,7 @@ pub fn workspace(
             s
         }
     };
-    match out {
-        Some(path) => write_atomic(path, text.as_bytes())
-            .map_err(|e| Failure::input(format!("--out: {e}")))?,
-        None => {
-            let mut so = std::io::stdout().lock();
-            if let Err(e) = so.write_all(text.as_bytes())
-                && e.kind() != std::io::ErrorKind::BrokenPipe
-            {
-                return Err(Failure::runtime(format!("stdout: {e}")));
-            }
-        }
-    }
+    crate::commands::emit(text.as_bytes(), out)?;
     if let Some(path) = mcap {
         crate::mcap_out::write_workspace_scene(path, &robot, &arr, &ws, 1, id)?;
     }
@@ -402,18 +391,7 @@ fn tilt_workspace(
         }
         Format::Csv => cablespace_search::tilt::tilt_workspace_csv(&ws, &robot.cable_names()),
     };
-    match out {
-        Some(path) => write_atomic(path, text.as_bytes())
-            .map_err(|e| Failure::input(format!("--out: {e}")))?,
-        None => {
-            let mut so = std::io::stdout().lock();
-            if let Err(e) = so.write_all(text.as_bytes())
-                && e.kind() != std::io::ErrorKind::BrokenPipe
-            {
-                return Err(Failure::runtime(format!("stdout: {e}")));
-            }
-        }
-    }
+    crate::commands::emit(text.as_bytes(), out)?;
     if let Some(path) = mcap {
         crate::mcap_out::write_workspace_scene(path, robot, arr, &ws, 1, id)?;
     }
@@ -437,6 +415,22 @@ fn tilt_workspace(
         ws.ratio(),
     );
     Ok(())
+}
+
+/// Writes `bytes` to `out` atomically, or to stdout (a closed pipe is not an error).
+pub(crate) fn emit(bytes: &[u8], out: Option<&Path>) -> CmdResult {
+    match out {
+        Some(path) => write_atomic(path, bytes).map_err(|e| Failure::input(format!("--out: {e}"))),
+        None => {
+            let mut so = std::io::stdout().lock();
+            match so.write_all(bytes) {
+                Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
+                    Err(Failure::runtime(format!("stdout: {e}")))
+                }
+                _ => Ok(()),
+            }
+        }
+    }
 }
 
 fn files_err(e: FilesError) -> Failure {

@@ -32,7 +32,30 @@ pub fn scene(robot: &Robot, arr: &Arrangement, ws: &Workspace, label: String) ->
         .map_or(robot.rotation, |e| {
             cablespace_equilibrium::exp_so3(&e.phi) * robot.rotation
         });
-    let q = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(rot));
+    let grid = ws
+        .points
+        .iter()
+        .zip(&ws.feasible)
+        .zip(&ws.margin)
+        .map(|((p, f), m)| GridPoint {
+            position: *p,
+            feasible: *f,
+            margin: if m.is_finite() { *m } else { -1e300 },
+        })
+        .collect();
+    plate_scene(robot, arr, &p, &rot, grid, label)
+}
+
+/// The scene of `arr` with the plate at (`p`, `rot`) and the points `grid`.
+fn plate_scene(
+    robot: &Robot,
+    arr: &Arrangement,
+    p: &Vector3<f64>,
+    rot: &nalgebra::Matrix3<f64>,
+    grid: Vec<GridPoint>,
+    label: String,
+) -> Scene {
+    let q = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(*rot));
     let names = robot.cable_names();
     Scene {
         frame_min: robot.frame_min.into(),
@@ -42,7 +65,7 @@ pub fn scene(robot: &Robot, arr: &Arrangement, ws: &Workspace, label: String) ->
             .iter()
             .map(|e| (e.name.clone(), e.position.into()))
             .collect(),
-        plate_position: p.into(),
+        plate_position: (*p).into(),
         plate_orientation: [q.i, q.j, q.k, q.w],
         anchors: robot
             .anchors
@@ -69,17 +92,7 @@ pub fn scene(robot: &Robot, arr: &Arrangement, ws: &Workspace, label: String) ->
                 anchor_world: (p + rot * robot.anchors[a].position).into(),
             })
             .collect(),
-        grid: ws
-            .points
-            .iter()
-            .zip(&ws.feasible)
-            .zip(&ws.margin)
-            .map(|((p, f), m)| GridPoint {
-                position: *p,
-                feasible: *f,
-                margin: if m.is_finite() { *m } else { -1e300 },
-            })
-            .collect(),
+        grid,
         label,
     }
 }
@@ -175,50 +188,13 @@ pub fn write_trajectory(
             continue;
         }
         last_scene = r.t;
-        let q = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(st.rot));
-        let scene = Scene {
-            frame_min: robot.frame_min.into(),
-            frame_max: robot.frame_max.into(),
-            exits: robot
-                .exits
-                .iter()
-                .map(|e| (e.name.clone(), e.position.into()))
-                .collect(),
-            plate_position: st.p.into(),
-            plate_orientation: [q.i, q.j, q.k, q.w],
-            anchors: robot
-                .anchors
-                .iter()
-                .enumerate()
-                .map(|(k, a)| Anchor {
-                    name: a.name.clone(),
-                    position_f1: a.position.into(),
-                    role: match a.role {
-                        Role::Single => "single".into(),
-                        Role::Loop => "loop".into(),
-                    },
-                    used: arr.anchors.contains(&k),
-                })
-                .collect(),
-            cables: names
-                .iter()
-                .zip(arr.anchors.iter().zip(&arr.exits))
-                .map(|(n, (&a, &e))| Cable {
-                    name: n.clone(),
-                    exit_name: robot.exits[e].name.clone(),
-                    anchor_name: robot.anchors[a].name.clone(),
-                    exit_world: robot.exits[e].position.into(),
-                    anchor_world: (st.p + st.rot * robot.anchors[a].position).into(),
-                })
-                .collect(),
-            grid: grid.clone(),
-            label: format!(
-                "{name} · id {} · t {:.2} s · tilt {tilt:.2}° · {}",
-                arr.id,
-                r.t,
-                st.status.as_str()
-            ),
-        };
+        let label = format!(
+            "{name} · id {} · t {:.2} s · tilt {tilt:.2}° · {}",
+            arr.id,
+            r.t,
+            st.status.as_str()
+        );
+        let scene = plate_scene(robot, arr, &st.p, &st.rot, grid.clone(), label);
         w.write_scene(&scene, t_ns).map_err(err)?;
     }
     w.finish().map_err(err)

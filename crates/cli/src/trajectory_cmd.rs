@@ -3,13 +3,11 @@
 use crate::commands::{load_robot, parse_id};
 use crate::{CmdResult, ConfigArgs, Failure, Format};
 use cablespace_model::Mode;
-use cablespace_output::atomic::write_atomic;
 use cablespace_output::csv::push_f64;
 use cablespace_search::settings;
 use cablespace_trajectory::distribution::Method;
 use cablespace_trajectory::{Status, Trajectory};
 use clap::Args;
-use std::io::Write;
 use std::path::PathBuf;
 
 /// `cablespace trajectory ID (--file F | --builtin NAME) …`.
@@ -158,18 +156,7 @@ pub fn run(a: &TrajectoryArgs) -> CmdResult {
         }
         s
     };
-    match &a.out {
-        Some(path) => write_atomic(path, text.as_bytes())
-            .map_err(|e| Failure::input(format!("--out: {e}")))?,
-        None => {
-            let mut so = std::io::stdout().lock();
-            if let Err(e) = so.write_all(text.as_bytes())
-                && e.kind() != std::io::ErrorKind::BrokenPipe
-            {
-                return Err(Failure::runtime(format!("stdout: {e}")));
-            }
-        }
-    }
+    crate::commands::emit(text.as_bytes(), a.out.as_deref())?;
     if let Some(path) = &a.mcap {
         crate::mcap_out::write_trajectory(path, &robot, &arr, &rows, &traj.name)?;
     }
@@ -297,19 +284,7 @@ fn level(
             }
         }
     }
-    match &a.out {
-        Some(path) => {
-            write_atomic(path, s.as_bytes()).map_err(|e| Failure::input(format!("--out: {e}")))?
-        }
-        None => {
-            let mut so = std::io::stdout().lock();
-            if let Err(e) = so.write_all(s.as_bytes())
-                && e.kind() != std::io::ErrorKind::BrokenPipe
-            {
-                return Err(Failure::runtime(format!("stdout: {e}")));
-            }
-        }
-    }
+    crate::commands::emit(s.as_bytes(), a.out.as_deref())?;
     eprintln!(
         "arrangement {}, trajectory {} held level ({mode} mode, {} tensions), {} samples: {infeasible} without a tension vector within bounds; tensions {lo:.2}…{hi:.2} N",
         arr.id,

@@ -22,6 +22,37 @@ pub struct TiltError {
     pub source: EquilibriumError,
 }
 
+/// The setup of `arr`; an unsupported robot is an error at the grid's first point.
+pub(crate) fn setup_of(eval: &Evaluator, arr: &Arrangement) -> Result<Setup, TiltError> {
+    let g = eval.grid();
+    Setup::new(eval.robot(), arr).map_err(|source| TiltError {
+        point: 0,
+        x: g.min.x,
+        y: g.min.y,
+        z: g.min.z,
+        source,
+    })
+}
+
+/// θ* at grid point `point` (tolerance in newtons), a failure naming the point.
+pub(crate) fn solve_at(
+    eval: &Evaluator,
+    setup: &Setup,
+    solver: &mut dyn TiltSolver,
+    point: usize,
+) -> Result<Option<cablespace_equilibrium::Equilibrium>, TiltError> {
+    let p = eval.grid().point(point);
+    solver
+        .solve(setup, &p, eval.tol_newtons())
+        .map_err(|source| TiltError {
+            point,
+            x: p.x,
+            y: p.y,
+            z: p.z,
+            source,
+        })
+}
+
 /// N_S of one arrangement in equilibrium mode and the sum of θ* (degrees) over its feasible
 /// points, in grid order. With `threshold`, stops as soon as the arrangement can no longer
 /// reach `threshold` feasible points (the same sound pruning as the other modes).
@@ -33,25 +64,10 @@ pub fn evaluate_tilt(
 ) -> Result<(Evaluation, f64), TiltError> {
     let grid = eval.grid();
     let total = grid.len() as u32;
-    let setup = Setup::new(eval.robot(), arr).map_err(|source| TiltError {
-        point: 0,
-        x: grid.min.x,
-        y: grid.min.y,
-        z: grid.min.z,
-        source,
-    })?;
+    let setup = setup_of(eval, arr)?;
     let (mut n_feasible, mut tilt_sum) = (0u32, 0.0f64);
     for point in 0..grid.len() {
-        let p = grid.point(point);
-        let found = solver
-            .solve(&setup, &p, eval.tol_newtons())
-            .map_err(|source| TiltError {
-                point,
-                x: p.x,
-                y: p.y,
-                z: p.z,
-                source,
-            })?;
+        let found = solve_at(eval, &setup, solver, point)?;
         if let Some(e) = found {
             n_feasible += 1;
             tilt_sum += e.tilt.to_degrees();

@@ -2,7 +2,7 @@
 
 use crate::eval::Evaluator;
 use crate::tilt::TiltError;
-use cablespace_equilibrium::{Equilibrium, Setup, TiltSolver};
+use cablespace_equilibrium::{Equilibrium, TiltSolver};
 use cablespace_feasibility::{Feasibility, FeasibilityError};
 use cablespace_model::Arrangement;
 
@@ -89,13 +89,7 @@ pub fn tilt_workspace(
     solver: &mut dyn TiltSolver,
 ) -> Result<Workspace, TiltError> {
     let grid = eval.grid();
-    let setup = Setup::new(eval.robot(), arr).map_err(|source| TiltError {
-        point: 0,
-        x: grid.min.x,
-        y: grid.min.y,
-        z: grid.min.z,
-        source,
-    })?;
+    let setup = crate::tilt::setup_of(eval, arr)?;
     let mut ws = Workspace {
         points: Vec::with_capacity(grid.len()),
         feasible: Vec::with_capacity(grid.len()),
@@ -104,15 +98,7 @@ pub fn tilt_workspace(
     };
     for point in 0..grid.len() {
         let p = grid.point(point);
-        let found = solver
-            .solve(&setup, &p, eval.tol_newtons())
-            .map_err(|source| TiltError {
-                point,
-                x: p.x,
-                y: p.y,
-                z: p.z,
-                source,
-            })?;
+        let found = crate::tilt::solve_at(eval, &setup, solver, point)?;
         ws.points.push([p.x, p.y, p.z]);
         ws.feasible.push(found.is_some());
         ws.margin
