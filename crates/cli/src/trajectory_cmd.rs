@@ -113,11 +113,7 @@ pub fn run(a: &TrajectoryArgs) -> CmdResult {
             + "\n"
     } else {
         let mut s = String::with_capacity(rows.len() * 400);
-        s.push_str("t,x,y,z,psi1,psi2,psi3");
-        for c in &names {
-            s.push_str(",len_");
-            s.push_str(c);
-        }
+        push_command_header(&mut s, &names);
         s.push_str(",x_s,y_s,z_s,rot_x,rot_y,rot_z,tilt_deg");
         for c in &names {
             s.push_str(",ten_");
@@ -189,6 +185,15 @@ pub fn run(a: &TrajectoryArgs) -> CmdResult {
     Ok(())
 }
 
+/// The command columns both outputs start with: `t,x,y,z,psi1,psi2,psi3,len_<cable>…`.
+fn push_command_header(s: &mut String, names: &[String]) {
+    s.push_str("t,x,y,z,psi1,psi2,psi3");
+    for c in names {
+        s.push_str(",len_");
+        s.push_str(c);
+    }
+}
+
 /// `trajectory --level`: the plate held at R0, a tension distribution per sample.
 fn level(
     a: &TrajectoryArgs,
@@ -216,18 +221,9 @@ fn level(
         cablespace_feasibility::DEFAULT_TOL,
     );
     let setup = cablespace_equilibrium::Setup::new(robot, arr).ok();
-    let duration = traj.duration();
-    let count = (duration * a.rate).floor() as usize;
-    let mut times: Vec<f64> = (0..=count).map(|k| k as f64 / a.rate).collect();
-    if duration - times[count] > 1e-9 {
-        times.push(duration);
-    }
+    let times = traj.sample_times(a.rate);
     let mut s = String::with_capacity(times.len() * 300);
-    s.push_str("t,x,y,z,psi1,psi2,psi3");
-    for c in &names {
-        s.push_str(",len_");
-        s.push_str(c);
-    }
+    push_command_header(&mut s, &names);
     for c in &names {
         s.push_str(",ten_");
         s.push_str(c);

@@ -168,6 +168,17 @@ impl Trajectory {
         self.segments.iter().map(|s| s.duration).sum()
     }
 
+    /// The sample times at `rate` Hz: 0, 1/rate, …, and the end when it falls between.
+    pub fn sample_times(&self, rate: f64) -> Vec<f64> {
+        let duration = self.duration();
+        let n = (duration * rate).floor() as usize;
+        let mut times: Vec<f64> = (0..=n).map(|k| k as f64 / rate).collect();
+        if duration - times[n] > 1e-9 {
+            times.push(duration);
+        }
+        times
+    }
+
     /// The commanded state at time `t` (clamped to the trajectory): plate position, and
     /// the sphere's rotation relative to the plate accumulated so far as a list of
     /// (axis, angle) per segment — see [`Trajectory::sample`].

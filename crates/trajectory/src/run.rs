@@ -63,12 +63,7 @@ pub fn run(
     rate: f64,
 ) -> Result<Vec<Row>, EquilibriumError> {
     let s = Setup::new(robot, arr)?;
-    let duration = traj.duration();
-    let n = (duration * rate).floor() as usize;
-    let mut times: Vec<f64> = (0..=n).map(|k| k as f64 / rate).collect();
-    if duration - times[n] > 1e-9 {
-        times.push(duration);
-    }
+    let times = traj.sample_times(rate);
     let mut rows = Vec::with_capacity(times.len());
     let mut prev: Option<(Vector3<f64>, nalgebra::Matrix3<f64>)> = None;
     for t in times {
