@@ -12,6 +12,9 @@ use nalgebra::{Matrix3, Matrix6, SMatrix, Vector3, Vector5, Vector6};
 /// examined as a possible equilibrium instead.
 pub const G_NOISE: f64 = 1e-11;
 
+/// Effective tensions (units of F) and the residual |M t̄ + w′|.
+pub type Balance = (Vector5<f64>, f64);
+
 /// 6×5 effective columns (n_eff = 5).
 pub type Matrix6x5 = SMatrix<f64, 6, 5>;
 
@@ -181,8 +184,27 @@ impl Pose {
     /// The effective tensions (scaled by 1/F) that best balance the plate here (least
     /// squares of M t̄ + w′ = 0) and the residual |M t̄ + w′| (scaled). `None` when M is
     /// rank deficient.
-    pub fn tensions(&self) -> Option<(Vector5<f64>, f64)> {
+    pub fn tensions(&self) -> Option<Balance> {
+        self.tensions_from(&self.m.qr())
+    }
+
+    /// The unit null vector ν of Mᵀ (scaled): the free motion of the plate with the
+    /// effective lengths locked is δp = L ν[0..3], δψ = ν[3..6] (δψ in F0). `None` when M
+    /// is rank deficient.
+    pub fn free_motion(&self) -> Option<Vector6<f64>> {
+        Pose::motion_from(&self.m.qr().q())
+    }
+
+    /// [`Pose::tensions`] and [`Pose::free_motion`] from one factorisation of M.
+    pub fn tensions_and_motion(&self) -> Option<(Balance, Vector6<f64>)> {
         let qr = self.m.qr();
+        Some((self.tensions_from(&qr)?, Pose::motion_from(&qr.q())?))
+    }
+
+    fn tensions_from(
+        &self,
+        qr: &nalgebra::linalg::QR<f64, nalgebra::U6, nalgebra::U5>,
+    ) -> Option<(Vector5<f64>, f64)> {
         let rr = qr.r();
         let scale = (0..5).map(|k| rr[(k, k)].abs()).fold(0.0, f64::max);
         if (0..5).any(|k| !(rr[(k, k)].abs() > 1e-12 * scale.max(1e-300))) {
@@ -194,12 +216,8 @@ impl Pose {
         t.iter().all(|x| x.is_finite()).then_some((t, res))
     }
 
-    /// The unit null vector ν of Mᵀ (scaled): the free motion of the plate with the
-    /// effective lengths locked is δp = L ν[0..3], δψ = ν[3..6] (δψ in F0). `None` when M
-    /// is rank deficient.
-    pub fn free_motion(&self) -> Option<Vector6<f64>> {
+    fn motion_from(q: &SMatrix<f64, 6, 5>) -> Option<Vector6<f64>> {
         // ν νᵀ = I − Q Qᵀ: take the column of that projector with the largest diagonal.
-        let q = self.m.qr().q();
         let mut best = (0usize, -1.0f64);
         for k in 0..6 {
             let d = 1.0 - q.row(k).norm_squared();

@@ -136,6 +136,15 @@ impl Setup {
         t
     }
 
+    /// The strand tensions (N) of non-dimensional effective tensions `tbar` (units of F).
+    pub fn strands_of_scaled(&self, tbar: &nalgebra::Vector5<f64>) -> [f64; MAX_CABLES] {
+        let mut t = [0.0; MAX_CABLES];
+        for (k, x) in tbar.iter().enumerate() {
+            t[k] = x * self.force;
+        }
+        self.strand_tensions(&t)
+    }
+
     /// The tension margin of strand tensions `t` (N): min_j min(t_j − t_min, t_max − t_j).
     pub fn margin(&self, t: &[f64; MAX_CABLES]) -> f64 {
         t[..self.n]

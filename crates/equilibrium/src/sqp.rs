@@ -10,7 +10,6 @@
 //! [`crate::verify::examine`] before anything is reported.
 
 use crate::pose::Pose;
-use crate::setup::MAX_CABLES;
 use crate::setup::Setup;
 use crate::verify::{Equilibrium, STABLE_MIN, curvature, examine};
 use nalgebra::{Vector2, Vector3, Vector5};
@@ -39,13 +38,8 @@ pub enum Local {
 /// g, the effective tensions (scaled) and the non-dimensional curvature κ/(F·L) at `phi`.
 fn eval(s: &Setup, p: &Vector3<f64>, phi: &Vector3<f64>) -> Option<(f64, Vector5<f64>, f64)> {
     let pose = Pose::new(s, p, phi)?;
-    let (t, _) = pose.tensions()?;
-    let mut tb = [0.0; MAX_CABLES];
-    for k in 0..5 {
-        tb[k] = t[k] * s.force;
-    }
-    let strands = s.strand_tensions(&tb);
-    let nu = pose.free_motion()?;
+    let ((t, _), nu) = pose.tensions_and_motion()?;
+    let strands = s.strands_of_scaled(&t);
     let kappa = curvature(s, &pose, &strands, &nu) / (s.force * s.length);
     Some((pose.g(), t, kappa))
 }

@@ -48,16 +48,11 @@ impl Equilibrium {
 /// M of full rank): tensions, margin, curvature. `None` otherwise.
 pub fn examine(s: &Setup, p: &Vector3<f64>, phi: &Vector3<f64>) -> Option<Equilibrium> {
     let pose = Pose::new(s, p, phi)?;
-    let (tbar, residual) = pose.tensions()?;
+    let ((tbar, residual), nu) = pose.tensions_and_motion()?;
     if !(residual <= RESIDUAL_MAX) {
         return None;
     }
-    let mut tb = [0.0; MAX_CABLES];
-    for (k, x) in tbar.iter().enumerate() {
-        tb[k] = x * s.force;
-    }
-    let tensions = s.strand_tensions(&tb);
-    let nu = pose.free_motion()?;
+    let tensions = s.strands_of_scaled(&tbar);
     let curvature = curvature(s, &pose, &tensions, &nu);
     Some(Equilibrium {
         phi: *phi,

@@ -210,11 +210,7 @@ impl<'a> Settler<'a> {
     ) -> Settled {
         let s = self.s;
         let (tb, residual) = pose.tensions().unwrap_or((Vector5::zeros(), f64::INFINITY));
-        let mut t = [0.0; MAX_CABLES];
-        for k in 0..5 {
-            t[k] = tb[k] * s.force;
-        }
-        let tensions = s.strand_tensions(&t);
+        let tensions = s.strands_of_scaled(&tb);
         let kappa = curvature(s, pose, &tensions, nu);
         let stable = kappa > STABLE_MIN * s.force * s.length;
         let lo = tensions[..s.n]
@@ -255,13 +251,8 @@ impl<'a> Settler<'a> {
         let (p0, r0, pose0) = self.project(p, rot)?;
         let nu0 = pose0.free_motion()?;
         let h0 = pose0.w.dot(&nu0);
-        let mut tb = [0.0; MAX_CABLES];
-        if let Some((t, _)) = pose0.tensions() {
-            for k in 0..5 {
-                tb[k] = t[k] * s.force;
-            }
-        }
-        let k0 = curvature(s, &pose0, &s.strand_tensions(&tb), &nu0);
+        let tb = pose0.tensions().map_or(Vector5::zeros(), |(t, _)| t);
+        let k0 = curvature(s, &pose0, &s.strands_of_scaled(&tb), &nu0);
         let at_rest = h0.abs() < 1e-13;
         if at_rest && k0 > STABLE_MIN * s.force * s.length {
             return Some(self.finish(p0, r0, &pose0, &nu0));
