@@ -3,10 +3,12 @@
 //!
 //! - [`model`]: the TOML config, the kinetostatic model (W_TP, w_g, W_SW), arrangements, grid;
 //! - [`feasibility`]: the wrench-feasibility algorithms (clarabel reference, exact Seidel LPs);
+//! - [`equilibrium`]: the plate's least admissible tilt (equilibrium mode), its solvers;
 //! - [`search`]: workspaces, the parallel ranked search, checkpoints, shards;
 //! - [`output`]: atomic CSV/JSON files and Foxglove MCAP scenes.
 #![deny(missing_docs)]
 
+pub use cablespace_equilibrium as equilibrium;
 pub use cablespace_feasibility as feasibility;
 pub use cablespace_model as model;
 pub use cablespace_output as output;

@@ -122,7 +122,8 @@ fn search_ranks_with_mean_tilt_identically_for_any_thread_count() {
         .map(|l| l.split(',').nth(5).unwrap().parse().unwrap())
         .collect();
     assert_eq!(tilts.len() as u32, n);
-    assert!((tilts.iter().sum::<f64>() / n as f64 - mean).abs() < 1e-9);
+    // ranking.csv rounds the mean tilt to 1e-6°.
+    assert!((tilts.iter().sum::<f64>() / n as f64 - mean).abs() <= 5.1e-7);
     let summary: serde_json::Value =
         serde_json::from_str(&read(d1.path().join("summary.json"))).unwrap();
     assert_eq!(summary["mode"], "equilibrium");

@@ -7,6 +7,7 @@ mod mcap;
 mod metamorphic;
 mod random_robots;
 mod search;
+mod symmetry;
 mod workspace;
 
 use std::path::Path;

@@ -193,6 +193,7 @@ class Robot:
         progress: Optional[Callable[[int, int], object]] = None,
         algorithm: Optional[str] = None,
         tol: float = ...,
+        symmetry: bool = True,
     ) -> SearchResult:
         """Ranks all arrangements by workspace size (GIL released, Ctrl-C stops it)."""
 
@@ -205,6 +206,7 @@ class Robot:
         single_candidates: Optional[Sequence[str]] = None,
         algorithm: Optional[str] = None,
         tol: float = ...,
+        symmetry: bool = True,
     ) -> SearchPlan:
         """The checked inputs of ``search``: its shards run anywhere, ``merge`` joins them."""
 
@@ -236,6 +238,10 @@ class SearchPlan:
     def algorithm(self) -> str: ...
     @property
     def tol(self) -> float: ...
+    @property
+    def symmetry(self) -> int:
+        """Order of the symmetry group whose orbits are evaluated once each (1: none)."""
+
     def shard_size(self, index: int, count: int) -> int:
         """Arrangements in shard ``index/count``."""
 
@@ -260,6 +266,7 @@ class SearchPlan:
         algorithm: str,
         tol: float,
         top: Optional[int],
+        symmetry: bool,
     ) -> SearchPlan: ...
     def __reduce__(self) -> tuple[Any, ...]: ...
 

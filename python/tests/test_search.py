@@ -198,8 +198,11 @@ def test_shards_merge_to_the_search(robot: Robot) -> None:
     assert plan.top == 40 and plan.divisions == (2, 2, 2) and plan.mode == "hybrid"
     parts = [plan.run_shard(i, 7, threads=1) for i in range(7)]
     assert [p.shard for p in parts] == [f"{i}/7" for i in range(7)]
+    # With the mirror symmetry a shard answers for the orbits of the representatives in
+    # its chunks; the shards still split the arrangements.
+    assert plan.symmetry == 2
     assert sum(p.n_arrangements for p in parts) == 120_960
-    assert [p.n_arrangements for p in parts] == [plan.shard_size(i, 7) for i in range(7)]
+    assert sum(plan.shard_size(i, 7) for i in range(7)) == 120_960
     assert all(len(p) == 40 for p in parts)  # each shard keeps its own top K
     merged = plan.merge(parts[::-1])  # any order
     assert merged.n_shards == 7 and len(merged) == 40
@@ -268,3 +271,20 @@ def test_equilibrium_mode_has_a_mean_tilt_column(robot: Robot) -> None:
     np.testing.assert_array_equal(merged.mean_tilt_deg, res.mean_tilt_deg)
     assert list(merged.to_dict()) == res.columns
     assert robot.search(3, divisions=0, single_candidates=REDUCED).mean_tilt_deg is None
+
+
+def test_symmetry_reduces_the_work_not_the_result(robot: Robot) -> None:
+    """The mirror x = 0 halves the work; the ranking is the one of every arrangement."""
+    sym = robot.search(divisions=2, single_candidates=REDUCED)
+    full = robot.search(divisions=2, single_candidates=REDUCED, symmetry=False)
+    for col in ("id", "n_feasible", "ratio", "singles", "exits", "rank"):
+        np.testing.assert_array_equal(getattr(sym, col), getattr(full, col), err_msg=col)
+    assert sym.to_csv() == full.to_csv()
+    assert sym.tests < 0.6 * full.tests
+    on = robot.search_plan(divisions=2, single_candidates=REDUCED)
+    off = robot.search_plan(divisions=2, single_candidates=REDUCED, symmetry=False)
+    assert (on.symmetry, off.symmetry) == (2, 1) and on.run != off.run
+    parts = [off.run_shard(i, 7, threads=1) for i in range(7)]
+    assert [p.n_arrangements for p in parts] == [off.shard_size(i, 7) for i in range(7)]
+    # A grid off the mirror plane has no symmetry.
+    assert robot.with_set("workspace.max", [1.0, 1.75, 4.0]).search_plan(divisions=2).symmetry == 1

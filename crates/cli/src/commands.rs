@@ -2,7 +2,7 @@
 
 use crate::{CmdResult, ConfigArgs, EvalArgs, Failure, Format};
 use cablespace_feasibility::by_name;
-use cablespace_model::{Mode, Override, PRESETS, Robot, preset_text};
+use cablespace_model::{Mode, Override, PRESETS, Robot, Symmetry, preset_text};
 use cablespace_output::atomic::write_atomic;
 use cablespace_output::csv::fmt_f64;
 use cablespace_search::files::summary::Best;
@@ -41,6 +41,11 @@ pub struct SearchArgs {
     /// Continue the interrupted search whose checkpoint is in DIR (same inputs required).
     #[arg(long)]
     pub resume: bool,
+    /// Evaluate every arrangement, even when the robot has symmetries (by default an
+    /// arrangement and its images under the robot's symmetry group share one evaluation;
+    /// the ranking is the same).
+    #[arg(long)]
+    pub no_symmetry: bool,
     /// No progress bar.
     #[arg(long, short = 'q')]
     pub quiet: bool,
@@ -462,7 +467,10 @@ pub fn search(a: &SearchArgs) -> CmdResult {
         },
     )?;
     let eval = Evaluator::new(&robot, mode, &grid, tol);
-    let key = RunKey::new(&eval, &algorithm, top);
+    let symmetry = Arc::new(Symmetry::detect(&robot, mode, &grid));
+    let used = (!a.no_symmetry && symmetry.order() > 1).then(|| symmetry.clone());
+    let key =
+        RunKey::new(&eval, &algorithm, top).with_symmetry(used.as_ref().map_or(1, |s| s.order()));
     let hash = key.hash();
     let total = robot.arrangements().count();
     let chunk = cablespace_search::search::chunk_len(&robot);
@@ -475,7 +483,9 @@ pub fn search(a: &SearchArgs) -> CmdResult {
         );
         return Ok(());
     }
-    let state = resumed.unwrap_or_else(|| SearchState::new(total, chunk, shard));
+    let state = resumed
+        .unwrap_or_else(|| SearchState::new(total, chunk, shard))
+        .with_symmetry(used);
     let cancel = Arc::new(AtomicBool::new(false));
     {
         let c = cancel.clone();
@@ -512,6 +522,10 @@ pub fn search(a: &SearchArgs) -> CmdResult {
             } else {
                 String::new()
             }
+        );
+        eprintln!(
+            "symmetry: {}",
+            symmetry_line(&symmetry, state.symmetry.is_some(), a.no_symmetry)
         );
     }
     let opts = SearchOptions {
@@ -579,6 +593,7 @@ pub fn search(a: &SearchArgs) -> CmdResult {
         key: &key,
         shard,
         run: &run,
+        symmetry: Some(&symmetry),
     };
     let summary = files::write_results(&a.out, &ctx).map_err(files_err)?;
     if let Some(path) = &a.mcap {
@@ -608,6 +623,26 @@ pub fn merge(out: &Path, dirs: &[PathBuf]) -> CmdResult {
         best_line(summary.best.as_ref())
     );
     Ok(())
+}
+
+/// The search's line about the robot's symmetry group.
+fn symmetry_line(sym: &Symmetry, used: bool, disabled: bool) -> String {
+    if sym.order() == 1 {
+        return "none found (order 1): every arrangement is evaluated".into();
+    }
+    let names: Vec<String> = sym.elements[1..].iter().map(|e| e.name()).collect();
+    format!(
+        "order {} ({}); {}",
+        sym.order(),
+        names.join("; "),
+        if used {
+            "one arrangement per orbit is evaluated, its images take its N_S"
+        } else if disabled {
+            "not used (--no-symmetry): every arrangement is evaluated"
+        } else {
+            "not used"
+        }
+    )
 }
 
 /// The end of the line that reports a finished search or merge: its best arrangement.

@@ -36,6 +36,22 @@ pub const COARSE_SCAN: ScanParams = ScanParams {
     refine: 1,
 };
 
+/// About `k` directions spread evenly on the unit sphere, as a set that every map of
+/// `maps` (orthogonal, the identity first) sends to itself: the images under every map of
+/// the Fibonacci lattice of ⌈k / maps.len()⌉ points, seed after seed. A scan over such a
+/// set answers a mirrored problem as the mirror image of the original (docs/model.md §11).
+pub fn symmetric_directions(k: usize, maps: &[nalgebra::Matrix3<f64>]) -> Vec<Vector3<f64>> {
+    let m = maps.len().max(1);
+    let seeds = fibonacci_sphere(k.div_ceil(m));
+    if maps.len() <= 1 {
+        return seeds;
+    }
+    seeds
+        .iter()
+        .flat_map(|d| maps.iter().map(move |q| q * d))
+        .collect()
+}
+
 /// `k` directions spread evenly on the unit sphere (Fibonacci lattice).
 pub fn fibonacci_sphere(k: usize) -> Vec<Vector3<f64>> {
     let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
@@ -117,10 +133,21 @@ impl<'a> Rays<'a> {
 
     /// The first admissible equilibrium on ray `n` with tilt in (0, r_max], sampling g at
     /// `steps` equal steps: each sign change is solved for its root, and each sample where
-    /// |g| is at rounding level ([`G_NOISE`]) is examined as it is.
-    pub fn first(&mut self, n: &Vector3<f64>, r_max: f64, steps: usize) -> Option<Equilibrium> {
+    /// |g| is at rounding level ([`G_NOISE`]) is examined as it is. The samples beyond
+    /// `limit` are not taken (an equilibrium found there may be returned): the answer,
+    /// when below `limit`, does not depend on it.
+    pub fn first(
+        &mut self,
+        n: &Vector3<f64>,
+        r_max: f64,
+        limit: f64,
+        steps: usize,
+    ) -> Option<Equilibrium> {
         let (mut ra, mut ga) = (0.0, self.g0);
         for i in 1..=steps {
+            if ra >= limit {
+                break;
+            }
             let r = r_max * i as f64 / steps as f64;
             let g = self.g(&(n * r));
             if g.is_finite() {
@@ -171,7 +198,9 @@ pub(crate) fn scan(
         } else {
             r_max
         };
-        if let Some(e) = rays.first(n, limit, params.steps) {
+        // Samples at fixed radii (of r_max), whatever the rays scanned before: the best
+        // rays do not depend on the order of the directions.
+        if let Some(e) = rays.first(n, r_max, limit, params.steps) {
             best.push((e.tilt, *n, e));
             best.sort_by(|a, b| a.0.total_cmp(&b.0));
             best.truncate(keep);
@@ -189,8 +218,11 @@ pub(crate) fn scan(
 }
 
 /// Pattern search over ray directions around `n0` (whose first admissible root is `e0`):
-/// moves to a neighbouring direction whose first admissible root is nearer, halving the
-/// step when none is, down to 1e-7 rad.
+/// moves to the neighbouring direction whose first admissible root is nearest, when one is
+/// nearer, halving the step when none is, down to 1e-7 rad. The four neighbours lie along
+/// a tangent frame built on the vertical, which every symmetry of the robot maps to the
+/// frame at the mapped direction (up to signs), and the best of the four is taken: a
+/// mirrored problem is refined as the mirror image of the original.
 fn refine(
     rays: &mut Rays<'_>,
     n0: Vector3<f64>,
@@ -200,27 +232,28 @@ fn refine(
 ) -> Equilibrium {
     let (mut n, mut e) = (n0, e0);
     let mut step = spacing;
+    let up = rays.s.up;
     while step > 1e-7 {
-        let helper = if n.x.abs() < 0.9 {
-            Vector3::x()
+        let c = n.cross(&up);
+        let t1 = if c.norm() > 1e-6 {
+            c.normalize()
         } else {
-            Vector3::y()
+            n.cross(&Vector3::x()).normalize()
         };
-        let t1 = n.cross(&helper).normalize();
         let t2 = n.cross(&t1);
-        let mut moved = false;
+        let mut next: Option<(Vector3<f64>, Equilibrium)> = None;
         for d in [t1, -t1, t2, -t2] {
             let m = (n + d * step).normalize();
-            if let Some(c) = rays.first(&m, e.tilt, steps)
-                && c.tilt < e.tilt
+            let bar = next.as_ref().map_or(e.tilt, |b| b.1.tilt);
+            if let Some(c) = rays.first(&m, e.tilt, bar, steps)
+                && c.tilt < bar
             {
-                (n, e) = (m, c);
-                moved = true;
-                break;
+                next = Some((m, c));
             }
         }
-        if !moved {
-            step *= 0.5;
+        match next {
+            Some((m, c)) => (n, e) = (m, c),
+            None => step *= 0.5,
         }
     }
     e

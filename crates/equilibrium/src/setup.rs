@@ -46,6 +46,12 @@ pub struct Setup {
     pub length: f64,
     /// θ_max (rad).
     pub tilt_max: f64,
+    /// The robot's symmetries acting on rotation vectors ([`Robot::tilt_maps`]): the global
+    /// scan's directions are a set they map to itself.
+    pub tilt_maps: std::sync::Arc<[Matrix3<f64>]>,
+    /// The vertical (along −g, F0): the scan's refinement builds its tangent frames on it,
+    /// which every symmetry maps to ± itself.
+    pub up: Vector3<f64>,
 }
 
 impl Setup {
@@ -95,6 +101,8 @@ impl Setup {
             force: 1.0,
             length: 1.0,
             tilt_max: robot.workspace.tilt_max_deg.to_radians(),
+            tilt_maps: robot.tilt_maps.clone(),
+            up: -robot.gravity.normalize(),
         };
         let mut length = robot.center_of_mass.norm();
         for i in 0..n {

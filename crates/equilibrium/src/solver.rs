@@ -1,12 +1,13 @@
 //! The two solvers of θ*(p) (docs/model.md §9) behind one trait, and their registry.
 
 use crate::EquilibriumError;
-use crate::scan::{COARSE_SCAN, REFERENCE_SCAN, Rays, ScanParams, fibonacci_sphere, scan};
+use crate::scan::{COARSE_SCAN, REFERENCE_SCAN, Rays, ScanParams, scan, symmetric_directions};
 use crate::screen::Screen;
 use crate::setup::Setup;
 use crate::sqp::{self, Local};
 use crate::verify::Equilibrium;
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, Vector3};
+use std::sync::Arc;
 
 /// Counters of a solver.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -77,9 +78,39 @@ pub trait TiltSolver: Send {
 /// pattern search over ray directions and polished by SQP from the best ray. No screen, and
 /// no local solve from the level orientation.
 pub struct ReferenceSolver {
-    dirs: Vec<Vector3<f64>>,
+    dirs: Directions,
     params: ScanParams,
     stats: SolverStats,
+}
+
+/// The scan directions of a solver, for the symmetry maps of the setups it last solved
+/// ([`symmetric_directions`]); rebuilt when a setup of another robot comes.
+struct Directions {
+    count: usize,
+    maps: Arc<[Matrix3<f64>]>,
+    dirs: Vec<Vector3<f64>>,
+}
+
+impl Directions {
+    fn new(count: usize) -> Directions {
+        let maps: Arc<[Matrix3<f64>]> = Arc::from(vec![Matrix3::identity()]);
+        Directions {
+            count,
+            dirs: symmetric_directions(count, &maps),
+            maps,
+        }
+    }
+
+    /// The directions for `s`.
+    fn of(&mut self, s: &Setup) -> &[Vector3<f64>] {
+        if !Arc::ptr_eq(&self.maps, &s.tilt_maps) && *self.maps != *s.tilt_maps {
+            self.maps = s.tilt_maps.clone();
+            self.dirs = symmetric_directions(self.count, &self.maps);
+        } else if !Arc::ptr_eq(&self.maps, &s.tilt_maps) {
+            self.maps = s.tilt_maps.clone();
+        }
+        &self.dirs
+    }
 }
 
 impl ReferenceSolver {
@@ -91,7 +122,7 @@ impl ReferenceSolver {
     /// The reference with other scan parameters.
     pub fn with(params: ScanParams) -> ReferenceSolver {
         ReferenceSolver {
-            dirs: fibonacci_sphere(params.directions),
+            dirs: Directions::new(params.directions),
             params,
             stats: SolverStats::default(),
         }
@@ -118,7 +149,7 @@ impl TiltSolver for ReferenceSolver {
         self.stats.points += 1;
         self.stats.scanned += 1;
         let mut rays = Rays::new(s, p, tol);
-        let found = scan(&mut rays, &self.dirs, &self.params, s.tilt_max);
+        let found = scan(&mut rays, self.dirs.of(s), &self.params, s.tilt_max);
         let mut evals = rays.evals;
         let answer = found.map(|e| polish(s, p, tol, e, &mut evals));
         self.stats.evals += evals;
@@ -136,7 +167,7 @@ impl TiltSolver for ReferenceSolver {
 /// nothing, the coarse global scan polished by SQP.
 pub struct FastSolver {
     screen: Screen,
-    dirs: Vec<Vector3<f64>>,
+    dirs: Directions,
     stats: SolverStats,
 }
 
@@ -150,7 +181,7 @@ impl FastSolver {
     pub fn new() -> FastSolver {
         FastSolver {
             screen: Screen::new(),
-            dirs: fibonacci_sphere(COARSE_SCAN.directions),
+            dirs: Directions::new(COARSE_SCAN.directions),
             stats: SolverStats::default(),
         }
     }
@@ -202,7 +233,7 @@ impl TiltSolver for FastSolver {
         }
         self.stats.scanned += 1;
         let mut rays = Rays::new(s, p, tol);
-        let found = scan(&mut rays, &self.dirs, &COARSE_SCAN, s.tilt_max);
+        let found = scan(&mut rays, self.dirs.of(s), &COARSE_SCAN, s.tilt_max);
         evals += rays.evals;
         let answer = found.map(|e| polish(s, p, tol, e, &mut evals));
         self.stats.evals += evals;

@@ -7,6 +7,7 @@ pub mod arrangement;
 pub mod config;
 pub mod grid;
 pub mod robot;
+pub mod symmetry;
 
 pub use arrangement::{Arrangement, Arrangements};
 pub use config::{ConfigError, Mode, Override, Role};
@@ -15,3 +16,4 @@ pub use robot::{
     Anchor, DEFAULT_PRESET, DEFAULT_TILT_MAX_DEG, Exit, PRESETS, Robot, Wrist, preset_text,
     rotation_zyx_deg,
 };
+pub use symmetry::Symmetry;

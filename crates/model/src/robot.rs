@@ -161,6 +161,9 @@ pub struct Robot {
     pub workspace: WorkspaceSpec,
     /// The resolved TOML text (after `--set`), as read.
     pub toml: String,
+    /// φ ↦ det S · S φ for the robot's symmetries in equilibrium mode, identity first
+    /// ([`crate::symmetry::tilt_maps`]).
+    pub tilt_maps: std::sync::Arc<[Matrix3<f64>]>,
 }
 
 impl Robot {
@@ -457,7 +460,8 @@ impl Robot {
                 format!("must be in (0, 90] degrees, got {tilt_max_deg}"),
             ));
         }
-        let robot = Robot {
+        let mut robot = Robot {
+            tilt_maps: std::sync::Arc::from(vec![Matrix3::identity()]),
             name: raw.name.clone(),
             gravity,
             frame_min,
@@ -482,6 +486,7 @@ impl Robot {
             toml: ct.text.clone(),
         };
         check_supported_ranges(ct, &robot)?;
+        robot.tilt_maps = crate::symmetry::tilt_maps(&robot).into();
         Ok(robot)
     }
 

@@ -391,7 +391,7 @@ impl PyRobot {
     /// the search within about a second and is re-raised.
     #[pyo3(signature = (
         top = None, *, mode = None, divisions = None, single_candidates = None, threads = None,
-        progress = None, algorithm = None, tol = DEFAULT_TOL
+        progress = None, algorithm = None, tol = DEFAULT_TOL, symmetry = true
     ))]
     fn search(
         &self,
@@ -404,8 +404,11 @@ impl PyRobot {
         progress: Option<Bound<'_, PyAny>>,
         algorithm: Option<&str>,
         tol: f64,
+        symmetry: bool,
     ) -> Result<PySearchResult> {
-        let args = self.search_args(top, mode, divisions, single_candidates, algorithm, tol)?;
+        let args = self
+            .search_args(top, mode, divisions, single_candidates, algorithm, tol)?
+            .with_symmetry(symmetry);
         let threads = convert::positive("threads", threads)?;
         check_progress(progress.as_ref())?;
         crate::search::search(py, args, threads, progress.map(Bound::unbind))
@@ -417,8 +420,9 @@ impl PyRobot {
     /// ``search`` gives. Raises the exceptions ``search`` raises for bad arguments.
     #[pyo3(signature = (
         top = None, *, mode = None, divisions = None, single_candidates = None,
-        algorithm = None, tol = DEFAULT_TOL
+        algorithm = None, tol = DEFAULT_TOL, symmetry = true
     ))]
+    #[allow(clippy::too_many_arguments)]
     fn search_plan(
         &self,
         top: Option<i64>,
@@ -427,8 +431,11 @@ impl PyRobot {
         single_candidates: Option<Vec<String>>,
         algorithm: Option<&str>,
         tol: f64,
+        symmetry: bool,
     ) -> Result<PySearchPlan> {
-        let args = self.search_args(top, mode, divisions, single_candidates, algorithm, tol)?;
+        let args = self
+            .search_args(top, mode, divisions, single_candidates, algorithm, tol)?
+            .with_symmetry(symmetry);
         Ok(PySearchPlan::new(args))
     }
 

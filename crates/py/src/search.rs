@@ -10,6 +10,7 @@
 use crate::arrays;
 use crate::error::{Error, Result};
 use crate::robot::{PyRobot, PyWorkspace};
+use cablespace_model::Symmetry;
 use cablespace_model::{Grid, Mode, Robot};
 use cablespace_output::csv::fmt_f64;
 use cablespace_search::files::{RankingRow, RunKey, best_workspace, ranking_csv};
@@ -33,6 +34,8 @@ pub struct SearchArgs {
     pub algorithm: String,
     pub tol: f64,
     pub top: Option<usize>,
+    /// Evaluate one arrangement per orbit of the robot's symmetry group.
+    pub symmetry: bool,
 }
 
 impl SearchArgs {
@@ -46,7 +49,14 @@ impl SearchArgs {
             algorithm: s.algorithm,
             tol: s.tol,
             top: s.top,
+            symmetry: true,
         }
+    }
+
+    /// The same inputs with the symmetry reduction on or off.
+    pub fn with_symmetry(mut self, on: bool) -> SearchArgs {
+        self.symmetry = on;
+        self
     }
 }
 
@@ -64,13 +74,22 @@ pub struct PySearchPlan {
     hash: String,
     total: u64,
     chunk: u64,
+    /// The group whose orbits are evaluated once each (`None`: reduction off or order 1).
+    symmetry: Option<Arc<Symmetry>>,
 }
 
 impl PySearchPlan {
     pub fn new(a: SearchArgs) -> PySearchPlan {
         let eval = Evaluator::new(&a.robot, a.mode, &a.grid, a.tol);
-        let hash = RunKey::new(&eval, &a.algorithm, a.top).hash();
+        let symmetry = a
+            .symmetry
+            .then(|| Arc::new(Symmetry::detect(&a.robot, a.mode, &a.grid)))
+            .filter(|s| s.order() > 1);
+        let hash = RunKey::new(&eval, &a.algorithm, a.top)
+            .with_symmetry(symmetry.as_ref().map_or(1, |s| s.order()))
+            .hash();
         PySearchPlan {
+            symmetry,
             total: a.robot.arrangements().count(),
             chunk: chunk_len(&a.robot),
             eval: Arc::new(eval),
@@ -104,6 +123,7 @@ impl PySearchPlan {
         };
         let eval = Arc::clone(&self.eval);
         let (total, chunk, top) = (self.total, self.chunk, self.top);
+        let symmetry = self.symmetry.clone();
         let (ids, counts, tilts, totals) = py.detach(move || -> Result<_> {
             let cancel = AtomicBool::new(false);
             let mut raised: Option<PyErr> = None;
@@ -129,7 +149,7 @@ impl PySearchPlan {
             let run = cablespace_search::run(
                 &eval,
                 &opts,
-                SearchState::new(total, chunk, shard),
+                SearchState::new(total, chunk, shard).with_symmetry(symmetry),
                 Hooks {
                     cancel: &cancel,
                     progress: &mut on_progress,
@@ -339,6 +359,7 @@ impl PySearchPlan {
         algorithm: &str,
         tol: f64,
         top: Option<i64>,
+        symmetry: bool,
     ) -> Result<PySearchPlan> {
         let robot = Arc::new(Robot::from_toml(config)?);
         let s = crate::convert::settings(
@@ -352,7 +373,9 @@ impl PySearchPlan {
                 ..Requested::default()
             },
         )?;
-        Ok(PySearchPlan::new(SearchArgs::new(robot, s)))
+        Ok(PySearchPlan::new(
+            SearchArgs::new(robot, s).with_symmetry(symmetry),
+        ))
     }
 
     fn __reduce__<'py>(slf: &Bound<'py, Self>) -> Result<Bound<'py, PyTuple>> {
@@ -366,6 +389,7 @@ impl PySearchPlan {
             p.algorithm.clone(),
             p.eval.tol(),
             p.top,
+            p.symmetry.is_some(),
         );
         Ok(PyTuple::new(
             py,
@@ -451,6 +475,13 @@ impl PySearchPlan {
     #[getter]
     fn tol(&self) -> f64 {
         self.eval.tol()
+    }
+
+    /// Order of the symmetry group whose orbits are evaluated once each (1: none, or
+    /// ``symmetry=False``).
+    #[getter]
+    fn symmetry(&self) -> usize {
+        self.symmetry.as_ref().map_or(1, |s| s.order())
     }
 
     /// Searches shard ``index/count`` (the chunks ``c`` with ``c mod count = index``, as

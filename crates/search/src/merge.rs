@@ -149,11 +149,11 @@ impl Totals {
     /// The totals of a finished run.
     pub fn of(run: &SearchRun) -> Totals {
         let state = &run.state;
-        let evaluated = state.evaluated().count() as u64;
+        let (evaluated, pruned) = state.answered();
         Totals {
-            arrangements: state.len(),
+            arrangements: evaluated + pruned,
             evaluated,
-            pruned: state.len() - evaluated,
+            pruned,
             tests: state.tests,
             wall: state.elapsed,
             threads: run.threads,

@@ -13,9 +13,10 @@ use crate::eval::Evaluator;
 use crate::tilt::evaluate_tilt;
 use cablespace_equilibrium::{Setup, SolverStats, solver_by_name};
 use cablespace_feasibility::{FeasibilityError, Stats, by_name};
-use cablespace_model::{Mode, Robot, arrangement::falling};
+use cablespace_model::{Mode, Robot, Symmetry, arrangement::falling};
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
+use std::sync::Arc;
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
@@ -43,6 +44,18 @@ pub const PRUNED: u32 = u32::MAX;
 
 /// Marker of an arrangement not evaluated yet.
 pub const PENDING: u32 = u32::MAX - 1;
+
+/// Marker of an arrangement that is not its orbit's representative under the robot's
+/// symmetry group: its N_S is its representative's, which answers for it (in whatever
+/// shard the representative is).
+pub const ORBIT: u32 = u32::MAX - 2;
+
+/// The mean tilt as reported (`ranking.csv`, `summary.json`, Python): rounded to 10⁻⁶°, so
+/// that it does not depend on the order in which the points' tilts were summed (an
+/// arrangement and its mirror image visit their points in different orders).
+pub fn round_tilt(deg: f64) -> f64 {
+    (deg * 1e6).round() / 1e6
+}
 
 /// A deterministic 1/N of the arrangements: chunks `c` with `c mod N = I` (chunks of
 /// [`chunk_len`] ids).
@@ -118,6 +131,11 @@ pub struct SearchState {
     /// Equilibrium mode: the sum of θ* (degrees) over the feasible points of each
     /// arrangement, parallel to `counts`; empty in the other modes.
     pub tilt_sums: Vec<f64>,
+    /// The symmetry group whose orbits the search evaluates once each (`None`: every
+    /// arrangement is evaluated). Then the shard answers for the orbits of the
+    /// representatives in its chunks, and the other arrangements of its chunks are
+    /// [`ORBIT`].
+    pub symmetry: Option<Arc<Symmetry>>,
 }
 
 impl SearchState {
@@ -139,6 +157,30 @@ impl SearchState {
             elapsed: 0.0,
             tests: 0,
             tilt_sums: Vec::new(),
+            symmetry: None,
+        }
+    }
+
+    /// This state with the orbits of `symmetry` evaluated once each (a group of order 1, or
+    /// `None`, evaluates every arrangement).
+    pub fn with_symmetry(mut self, symmetry: Option<Arc<Symmetry>>) -> SearchState {
+        self.symmetry = symmetry.filter(|s| s.order() > 1);
+        self
+    }
+
+    /// Whether arrangement `id` is evaluated (it is its orbit's representative, or there is
+    /// no symmetry).
+    pub fn is_representative(&self, id: u64) -> bool {
+        self.symmetry
+            .as_ref()
+            .is_none_or(|s| s.is_representative(id))
+    }
+
+    /// The arrangements that `id`'s result answers for: its orbit (`[id]` without symmetry).
+    pub fn members(&self, id: u64) -> Vec<u64> {
+        match &self.symmetry {
+            Some(s) => s.orbit(id),
+            None => vec![id],
         }
     }
 
@@ -158,9 +200,11 @@ impl SearchState {
         if self.tilt_sums.is_empty() {
             return None;
         }
-        let k = self.index_of(id)?;
+        let rep = self.symmetry.as_ref().map_or(id, |s| s.representative(id));
+        let k = self.index_of(rep)?;
         let n = self.counts[k];
-        (n != PRUNED && n != PENDING && n > 0).then(|| self.tilt_sums[k] / n as f64)
+        (n != PRUNED && n != PENDING && n != ORBIT && n > 0)
+            .then(|| round_tilt(self.tilt_sums[k] / n as f64))
     }
 
     /// Offsets of each chunk in `counts`.
@@ -195,8 +239,35 @@ impl SearchState {
         self.done.iter().all(|&d| d)
     }
 
-    /// (id, N_S) of every evaluated (not pruned) arrangement.
+    /// (id, N_S) of every evaluated (not pruned) arrangement this state answers for: with
+    /// symmetry, every member of the orbit of each evaluated representative.
     pub fn evaluated(&self) -> impl Iterator<Item = (u64, u32)> + '_ {
+        self.own()
+            .filter(|&(_, c)| c != PRUNED && c != PENDING && c != ORBIT)
+            .flat_map(|(id, c)| self.members(id).into_iter().map(move |m| (m, c)))
+    }
+
+    /// The arrangements this state answers for, evaluated and pruned: with symmetry, the
+    /// members of the orbits of its representatives (which may lie in other shards).
+    pub fn answered(&self) -> (u64, u64) {
+        let (mut evaluated, mut pruned) = (0u64, 0u64);
+        for (id, c) in self.own() {
+            match c {
+                PENDING | ORBIT => {}
+                PRUNED => pruned += self.members(id).len() as u64,
+                _ => evaluated += self.members(id).len() as u64,
+            }
+        }
+        (evaluated, pruned)
+    }
+
+    /// Representatives (or, without symmetry, arrangements) of the shard's chunks.
+    pub fn representatives(&self) -> u64 {
+        self.counts.iter().filter(|&&c| c != ORBIT).count() as u64
+    }
+
+    /// (id, value) of the shard's own arrangements, chunk after chunk.
+    fn own(&self) -> impl Iterator<Item = (u64, u32)> + '_ {
         let (total, chunk) = (self.total, self.chunk);
         let mut k = 0usize;
         self.chunks
@@ -207,10 +278,7 @@ impl SearchState {
                 k += ids.clone().count();
                 ids.enumerate().map(move |(j, id)| (id, start + j))
             })
-            .filter_map(|(id, idx)| {
-                let c = self.counts[idx];
-                (c != PRUNED && c != PENDING).then_some((id, c))
-            })
+            .map(|(id, idx)| (id, self.counts[idx]))
     }
 }
 
@@ -388,16 +456,27 @@ pub fn run(
             k,
             heap: BinaryHeap::new(),
         };
-        for &c in &state.counts {
-            if c != PRUNED
-                && c != PENDING
-                && let Some(th) = t.push(c)
-            {
-                threshold.store(th, Ordering::Relaxed);
+        for (id, c) in state.own() {
+            if c != PRUNED && c != PENDING && c != ORBIT {
+                for _ in 0..state.members(id).len() {
+                    if let Some(th) = t.push(c) {
+                        threshold.store(th, Ordering::Relaxed);
+                    }
+                }
             }
         }
         Mutex::new(t)
     });
+    // A representative's N_S counts once for every member of its orbit.
+    let push_orbit = |t: &Mutex<TopK>, st: &SearchState, id: u64, n: u32| {
+        let members = st.members(id).len();
+        let mut t = t.lock().unwrap();
+        for _ in 0..members {
+            if let Some(th) = t.push(n) {
+                threshold.fetch_max(th, Ordering::Relaxed);
+            }
+        }
+    };
     let tests = AtomicU64::new(0);
     let saved = AtomicU64::new(0);
     let completed_run = AtomicU64::new(0);
@@ -475,6 +554,10 @@ pub fn run(
                         let ids = chunk_ids(c, total, chunk);
                         let mut local_tests = 0u64;
                         for (j, id) in ids.clone().enumerate() {
+                            if !state.is_representative(id) {
+                                counts[offsets[ci] + j].store(ORBIT, Ordering::Relaxed);
+                                continue;
+                            }
                             let arr = robot.arrangement(id).expect("id in range");
                             let th = topk.as_ref().map(|_| &threshold);
                             let (ev, tsum) = match evaluate_tilt(eval, &arr, solver.as_mut(), th) {
@@ -495,9 +578,8 @@ pub fn run(
                             tilt_sums[offsets[ci] + j].store(tsum.to_bits(), Ordering::Relaxed);
                             if !ev.pruned
                                 && let Some(t) = &topk
-                                && let Some(th) = t.lock().unwrap().push(ev.n_feasible)
                             {
-                                threshold.fetch_max(th, Ordering::Relaxed);
+                                push_orbit(t, &state, id, ev.n_feasible);
                             }
                             if hooks.cancel.load(Ordering::Relaxed) || stop.load(Ordering::Relaxed)
                             {
@@ -519,7 +601,7 @@ pub fn run(
                 }
                 let mut algo = by_name(&opts.algorithm).expect("checked above");
                 let mut scratch = BlockScratch::new(eval);
-                let (mut arrs, mut evs) = (Vec::new(), Vec::new());
+                let (mut arrs, mut evs, mut slots) = (Vec::new(), Vec::new(), Vec::new());
                 let cancel =
                     || hooks.cancel.load(Ordering::Relaxed) || stop.load(Ordering::Relaxed);
                 loop {
@@ -528,11 +610,18 @@ pub fn run(
                     }
                     let c = state.chunks[ci];
                     let ids = chunk_ids(c, total, chunk);
+                    // Only the orbits' representatives are evaluated; `slots[i]` is the
+                    // position in the chunk of the i-th evaluated arrangement.
+                    slots.clear();
                     arrs.clear();
-                    arrs.extend(
-                        ids.clone()
-                            .map(|id| robot.arrangement(id).expect("id in range")),
-                    );
+                    for (j, id) in ids.clone().enumerate() {
+                        if state.is_representative(id) {
+                            slots.push(j);
+                            arrs.push(robot.arrangement(id).expect("id in range"));
+                        } else {
+                            counts[offsets[ci] + j].store(ORBIT, Ordering::Relaxed);
+                        }
+                    }
                     let s0 = algo.stats();
                     let b0 = scratch.stats;
                     let th = topk.as_ref().map(|_| &threshold);
@@ -552,7 +641,7 @@ pub fn run(
                                 .lock()
                                 .unwrap()
                                 .get_or_insert(SearchError::Feasibility {
-                                    id: ids.start + e.index as u64,
+                                    id: ids.start + slots[e.index] as u64,
                                     source: e.source,
                                 });
                             stop.store(true, Ordering::Relaxed);
@@ -561,22 +650,21 @@ pub fn run(
                     }
                     let mut local_tests = 0u64;
                     let mut local_saved = 0u64;
-                    for (j, ev) in evs.iter().enumerate() {
+                    for (ev, &j) in evs.iter().zip(&slots) {
                         local_tests += ev.tested as u64;
                         local_saved += points - ev.tested as u64;
                         let value = if ev.pruned { PRUNED } else { ev.n_feasible };
                         counts[offsets[ci] + j].store(value, Ordering::Relaxed);
                         if !ev.pruned
                             && let Some(t) = &topk
-                            && let Some(th) = t.lock().unwrap().push(ev.n_feasible)
                         {
-                            threshold.fetch_max(th, Ordering::Relaxed);
+                            push_orbit(t, &state, ids.start + j as u64, ev.n_feasible);
                         }
                     }
                     tests.fetch_add(local_tests, Ordering::Relaxed);
                     saved.fetch_add(local_saved, Ordering::Relaxed);
                     done[ci].store(true, Ordering::Release);
-                    completed_run.fetch_add(evs.len() as u64, Ordering::Relaxed);
+                    completed_run.fetch_add(ids.count() as u64, Ordering::Relaxed);
                     count_chunk();
                     // Counters of completed chunks only.
                     *stats.lock().unwrap() += algo.stats() - s0;

@@ -176,6 +176,9 @@ pub struct ResultsContext<'a> {
     pub shard: Shard,
     /// The run that produced the state (timings, stats).
     pub run: &'a SearchRun,
+    /// The robot's symmetry group for this mode and grid (reported; the state says whether
+    /// the search used it). `None`: not detected.
+    pub symmetry: Option<&'a cablespace_model::Symmetry>,
 }
 
 /// Computes the best arrangement's workspace with the run's algorithm.
@@ -229,7 +232,7 @@ pub fn write_results(dir: &Path, ctx: &ResultsContext<'_>) -> Result<Summary, Fi
         None => None,
     };
     let evaluated: Vec<u32> = state.evaluated().map(|(_, n)| n).collect();
-    let pruned = state.len() - evaluated.len() as u64;
+    let pruned = state.answered().1;
     let summary = summary(
         ctx,
         ranked.len(),
@@ -256,7 +259,8 @@ fn summary(
     let g = eval.grid();
     let points = g.len();
     let state = &run.state;
-    let all_tests = state.len() * points as u64;
+    // The tests of the arrangements evaluated (the orbits' representatives with symmetry).
+    let all_tests = state.representatives() * points as u64;
     let wall = state.elapsed;
     let saved = all_tests.saturating_sub(state.tests);
     Summary {
@@ -281,7 +285,7 @@ fn summary(
         top: ctx.key.top,
         counts: Counts {
             arrangements_total: state.total,
-            arrangements_in_shard: state.len(),
+            arrangements_in_shard: evaluated.len() as u64 + pruned,
             evaluated: evaluated.len() as u64,
             pruned,
             ranked: ranked as u64,
@@ -331,6 +335,14 @@ fn summary(
             counts: histogram(evaluated.iter().copied(), points),
             note: "R_S of the evaluated arrangements; pruned ones (--top) are not included".into(),
         },
+        symmetry: ctx.symmetry.map(|sym| {
+            super::summary::SymmetryInfo::new(
+                eval.robot(),
+                sym,
+                state.symmetry.is_some(),
+                state.representatives(),
+            )
+        }),
         best: best.map(|b| Best {
             id: b.id,
             singles: b.singles.clone(),

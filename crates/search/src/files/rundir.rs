@@ -29,6 +29,19 @@ pub struct RunKey {
     pub top: Option<usize>,
     /// Arrangements per work unit (shards and checkpoints are made of them).
     pub chunk: u64,
+    /// Order of the symmetry group whose orbits are evaluated once each; left out of the
+    /// key (and so of its hash) when 1, as before symmetry existed. Shards of a reduced and
+    /// an unreduced search do not merge: they split the arrangements differently.
+    #[serde(default = "one", skip_serializing_if = "is_one")]
+    pub symmetry: usize,
+}
+
+fn one() -> usize {
+    1
+}
+
+fn is_one(n: &usize) -> bool {
+    *n == 1
 }
 
 impl RunKey {
@@ -43,7 +56,14 @@ impl RunKey {
             tol: eval.tol(),
             top,
             chunk: crate::search::chunk_len(eval.robot()),
+            symmetry: 1,
         }
+    }
+
+    /// The key of a search that evaluates the orbits of a group of order `order` once each.
+    pub fn with_symmetry(mut self, order: usize) -> RunKey {
+        self.symmetry = order.max(1);
+        self
     }
 
     /// SHA-256 of the canonical JSON of the key, hex.

@@ -57,6 +57,114 @@ pub struct Summary {
     pub histogram: Histogram,
     /// The best arrangement, if any was ranked.
     pub best: Option<Best>,
+    /// The robot's symmetry group for this mode and grid, and whether the search evaluated
+    /// its orbits once each.
+    #[serde(default)]
+    pub symmetry: Option<SymmetryInfo>,
+}
+
+/// `symmetry`: the group found (order 1 when none is) and what each element maps.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SymmetryInfo {
+    /// Order of the group (1: identity only).
+    pub order: usize,
+    /// Whether the search evaluated one arrangement per orbit (false with `--no-symmetry`
+    /// or order 1).
+    pub used: bool,
+    /// Orbit representatives in this shard's chunks (the arrangements evaluated or pruned;
+    /// the others took their representative's result).
+    pub representatives: u64,
+    /// The elements, identity first.
+    pub elements: Vec<ElementInfo>,
+    /// Candidates that failed a check, with the first reason.
+    pub refused: Vec<String>,
+}
+
+/// One element of `symmetry.elements`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ElementInfo {
+    /// `identity`, `rotation` or `reflection`.
+    pub kind: String,
+    /// What it is, in words.
+    pub name: String,
+    /// Rotation angle about the vertical axis (degrees), for a rotation.
+    pub angle_deg: Option<f64>,
+    /// The mirror plane's normal (F0), for a reflection.
+    pub normal: Option<[f64; 3]>,
+    /// The axis' point (the exits' centroid, F0).
+    pub centre: [f64; 3],
+    /// Exit name ↦ exit name.
+    pub exits: std::collections::BTreeMap<String, String>,
+    /// Anchor name ↦ anchor name.
+    pub anchors: std::collections::BTreeMap<String, String>,
+    /// Loop i ↦ loop j, e.g. `L2 -> L3 (strands swapped)`.
+    pub loops: Vec<String>,
+}
+
+impl SymmetryInfo {
+    /// The report of `sym` for `robot`; `used` and `representatives` as the search had them.
+    pub fn new(
+        robot: &cablespace_model::Robot,
+        sym: &cablespace_model::Symmetry,
+        used: bool,
+        representatives: u64,
+    ) -> SymmetryInfo {
+        use cablespace_model::symmetry::Kind;
+        let elements = sym
+            .elements
+            .iter()
+            .map(|e| ElementInfo {
+                kind: match e.kind {
+                    Kind::Identity => "identity",
+                    Kind::Rotation { .. } => "rotation",
+                    Kind::Reflection { .. } => "reflection",
+                }
+                .into(),
+                name: e.name(),
+                angle_deg: match e.kind {
+                    Kind::Rotation { deg } => Some(deg),
+                    _ => None,
+                },
+                normal: match e.kind {
+                    Kind::Reflection { normal } => Some(normal),
+                    _ => None,
+                },
+                centre: e.centre.into(),
+                exits: e
+                    .exits
+                    .iter()
+                    .enumerate()
+                    .map(|(j, &k)| (robot.exits[j].name.clone(), robot.exits[k].name.clone()))
+                    .collect(),
+                anchors: e
+                    .anchors
+                    .iter()
+                    .enumerate()
+                    .map(|(j, &k)| (robot.anchors[j].name.clone(), robot.anchors[k].name.clone()))
+                    .collect(),
+                loops: e
+                    .loops
+                    .iter()
+                    .enumerate()
+                    .map(|(i, &(j, swapped))| {
+                        format!(
+                            "L{} -> L{}{}",
+                            i + 1,
+                            j + 1,
+                            if swapped { " (strands swapped)" } else { "" }
+                        )
+                    })
+                    .collect(),
+            })
+            .collect();
+        SymmetryInfo {
+            order: sym.order(),
+            used,
+            representatives,
+            elements,
+            refused: sym.refused.clone(),
+        }
+    }
 }
 
 /// `run`: what guards `--resume` and `merge`.
