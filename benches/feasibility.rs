@@ -16,7 +16,7 @@
 //! more than 600 of a block's 720 arrangements when the threshold is the block's 10th best.
 //! It panics when one of them regresses.
 //!
-//! `cargo bench --bench feasibility` (filter e.g. `-- platform/seidel2-reuse`).
+//! `cargo bench --bench feasibility` (filter e.g. `-- platform/seidel-2d-n8-reuse`).
 
 use cablespace::feasibility::{DEFAULT_TOL, Feasibility, Problem, registry};
 use cablespace::model::{Mode, Robot};

@@ -60,22 +60,39 @@ fn passed_counts_failures() {
 fn registry_and_unknown_names() {
     for a in registry() {
         assert_eq!(by_name(a.name).unwrap().name(), a.name);
+        // The earlier names still work, and name the same algorithm.
+        for alias in a.aliases {
+            assert_eq!(by_name(alias).unwrap().name(), a.name);
+            assert_eq!(cablespace::feasibility::canonical_name(alias), Some(a.name));
+        }
+    }
+    for (old, new) in [
+        ("seidel", "seidel-any"),
+        ("seidel2", "seidel-2d"),
+        ("seidel8", "seidel-2d-n8"),
+        ("seidel2-reuse", "seidel-2d-n8-reuse"),
+    ] {
+        assert_eq!(by_name(old).unwrap().name(), new);
     }
     let e = by_name("nope").err().unwrap();
-    assert!(e.to_string().contains("seidel2-reuse"), "{e}");
+    assert!(
+        e.to_string()
+            .contains("seidel-2d-n8-reuse (or seidel2-reuse)"),
+        "{e}"
+    );
 }
 
-/// The specialised n = 8 path (`seidel8`, and `seidel2-reuse` with certificates and warm
-/// starts) against the general path's margin (`seidel`, full pivoting + generic Seidel
+/// The specialised n = 8 path (`seidel-2d-n8`, and `seidel-2d-n8-reuse` with certificates and
+/// warm starts) against the general path's margin (`seidel-any`, full pivoting + generic Seidel
 /// LP in (z, s)) on many generated cases, near-boundary and degenerate ones included.
 #[test]
 fn n8_path_agrees_with_general_path() {
     let tol = DEFAULT_TOL;
     let mut generator = Generator::new(&robot(), &MODES, 7, tol);
-    let mut general = by_name("seidel").unwrap();
+    let mut general = by_name("seidel-any").unwrap();
     let mut algs = [
-        by_name("seidel8").unwrap(),
-        by_name("seidel2-reuse").unwrap(),
+        by_name("seidel-2d-n8").unwrap(),
+        by_name("seidel-2d-n8-reuse").unwrap(),
     ];
     let (mut checked, mut n8, mut feasible) = (0u64, 0u64, 0u64);
     for _ in 0..40_000 {
@@ -117,8 +134,8 @@ fn reused_certificates_never_change_an_answer() {
     // answer exactly as `counts` without them, near the boundary too (the search's results
     // may not depend on which certificates it happened to hold).
     let mut gen_ = Generator::new(&robot(), &MODES, 77, DEFAULT_TOL);
-    let mut with = by_name("seidel2-reuse").unwrap();
-    let mut without = by_name("seidel8").unwrap();
+    let mut with = by_name("seidel-2d-n8-reuse").unwrap();
+    let mut without = by_name("seidel-2d-n8").unwrap();
     let mut disagreements = 0;
     for k in 0..40_000usize {
         let case = gen_.next_case();
@@ -148,7 +165,7 @@ fn split_certificates_are_sound_on_other_columns() {
     let tol = DEFAULT_TOL;
     let cases = certified_cases(&robot(), 11, tol, 20_000);
     let mut rng = Rng::new(5);
-    let mut general = by_name("seidel").unwrap();
+    let mut general = by_name("seidel-any").unwrap();
     let (mut tried, mut held) = (0u64, 0u64);
     for (p, c) in &cases {
         let split = SplitCert::new(c, p, tol).expect("finite certificate");

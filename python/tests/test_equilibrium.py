@@ -41,7 +41,7 @@ def test_bad_equilibrium_input() -> None:
     with pytest.raises(cablespace.ConfigError, match="tilt_max_deg"):
         Robot.preset("ls2n-psw").with_set("workspace.tilt_max_deg", 0.0)
     with pytest.raises(ValueError, match="algorithm"):
-        Robot.preset("ls2n-psw").workspace(0, mode="equilibrium", divisions=1, algorithm="seidel")
+        Robot.preset("ls2n-psw").workspace(0, mode="equilibrium", divisions=1, algorithm="seidel-any")
     few = Robot.preset("ls2n-psw").with_set("cables.singles", 1)
     with pytest.raises(ValueError, match="effective cables"):
         few.workspace(0, mode="equilibrium", divisions=1)

@@ -99,8 +99,8 @@ def test_top_is_the_head_of_the_full_ranking(robot: Robot, reduced_result: Searc
 
 def test_search_options(robot: Robot) -> None:
     r = robot.with_set("cables.single_candidates", REDUCED)
-    a = r.search(top=3, mode="platform", divisions=[1, 0, 0], algorithm="seidel", tol=1e-4)
-    assert a.mode == "platform" and a.n_points == 2 and a.algorithm == "seidel"
+    a = r.search(top=3, mode="platform", divisions=[1, 0, 0], algorithm="seidel-any", tol=1e-4)
+    assert a.mode == "platform" and a.n_points == 2 and a.algorithm == "seidel-any"
     assert len(a) == 3
 
 

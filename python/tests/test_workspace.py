@@ -32,9 +32,10 @@ def test_workspace_defaults_to_the_config_grid(robot: Robot) -> None:
 
 
 def test_workspace_options(robot: Robot) -> None:
+    # An earlier name is accepted and reported by the algorithm's name.
     a = robot.workspace(5, mode="platform", divisions=[3, 2, 1], algorithm="seidel")
-    assert a.mode == "platform" and len(a) == 4 * 3 * 2 and a.algorithm == "seidel"
-    b = robot.workspace(5, mode="platform", divisions="3,2,1", algorithm="seidel2")
+    assert a.mode == "platform" and len(a) == 4 * 3 * 2 and a.algorithm == "seidel-any"
+    b = robot.workspace(5, mode="platform", divisions="3,2,1", algorithm="seidel-2d")
     np.testing.assert_array_equal(a.feasible, b.feasible)
     # The feasible points count: margin > -tol·t_max (tol is a fraction of t_max).
     t_max = robot.tension_bounds[1]

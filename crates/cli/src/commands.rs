@@ -6,7 +6,7 @@ use cablespace_model::{Mode, Override, PRESETS, Robot, Symmetry, preset_text};
 use cablespace_output::atomic::write_atomic;
 use cablespace_output::csv::fmt_f64;
 use cablespace_search::files::summary::Best;
-use cablespace_search::files::{self, FilesError, ResultsContext, RunKey, Summary};
+use cablespace_search::files::{self, FilesError, ResultsContext, RunKey};
 use cablespace_search::settings::{self, Requested, RunSettings};
 use cablespace_search::{Evaluator, SearchOptions, SearchState, Shard};
 use clap::Args;
@@ -613,9 +613,7 @@ pub fn search(a: &SearchArgs) -> CmdResult {
 }
 
 pub fn merge(out: &Path, dirs: &[PathBuf]) -> CmdResult {
-    let merged = files::merge(out, dirs).map_err(files_err)?;
-    let summary: Summary = serde_json::from_value(merged)
-        .map_err(|e| Failure::runtime(format!("the merged {}: {e}", files::SUMMARY)))?;
+    let summary = files::merge(out, dirs).map_err(files_err)?;
     eprintln!(
         "merged {} shards into {}: {}",
         dirs.len(),

@@ -1,4 +1,5 @@
-//! The elimination + Seidel family: `seidel`, `seidel2`, `seidel2-reuse`.
+//! The elimination + Seidel family: `seidel-any`, `seidel-2d`, `seidel-2d-n8`,
+//! `seidel-2d-n8-reuse`.
 //!
 //! Elimination (full pivoting) writes the equalities as `t_B = x − Y z` with `z = t_F` the
 //! `r = n − rank` free tensions. The feasibility test is then an exact LP in `z`: the free
@@ -749,10 +750,10 @@ impl FastSeidel {
 impl Feasibility for FastSeidel {
     fn name(&self) -> &'static str {
         match self.variant {
-            Variant::General => "seidel",
-            Variant::R2 => "seidel2",
-            Variant::N8 => "seidel8",
-            Variant::R2Reuse => "seidel2-reuse",
+            Variant::General => "seidel-any",
+            Variant::R2 => "seidel-2d",
+            Variant::N8 => "seidel-2d-n8",
+            Variant::R2Reuse => "seidel-2d-n8-reuse",
         }
     }
 

@@ -7,20 +7,23 @@
 //! The margin s* (docs/model.md §5) is the largest `s` such that some `t` satisfies the
 //! equalities with `t_min + s ≤ t_i ≤ t_max − s` and `|(W_SW t + m_e)_k| ≤ μ − s·r_d`.
 //!
-//! Algorithms:
+//! Algorithms (each name says what it does; the earlier names in brackets are still
+//! accepted):
 //! - `reference`: the clarabel interior-point LP of the margin (slow, the referee);
-//! - `seidel`: Gaussian elimination with full pivoting to `t_B = x − Y z`, then an exact
-//!   Seidel LP in the `r = n − rank` free tensions (any `r ≤` [`seidel::MAXD`]);
-//! - `seidel2`: the same with a dedicated 2-D LP for `r = 2` (the default robot);
-//! - `seidel8`: for `n = 8` with rank 6, the specialised fixed-size path of `fast8`
-//!   (static-basis Gauss–Jordan with row pivoting, 2-D Seidel LP naming the contradictory
-//!   half-planes, verified feasible points); anything else goes to `seidel2`;
-//! - `seidel2-reuse` ([`DEFAULT_ALGORITHM`]): `seidel8` plus reuse within an arrangement:
-//!   after an infeasible point the last [`Certificate`]s (Farkas, derived from the ≤ 3
-//!   contradictory half-planes and verified) are checked before any factorisation, and the
-//!   previous feasible point's free tensions start the LP; it exposes the certificate
-//!   behind each infeasible answer ([`Feasibility::last_certificate`]), which the search
-//!   pools per grid point and checks column by column ([`SplitCert`]).
+//! - `seidel-any` (`seidel`): Gaussian elimination with full pivoting to `t_B = x − Y z`,
+//!   then an exact Seidel LP in the `r = n − rank` free tensions (any `r ≤` [`seidel::MAXD`]);
+//! - `seidel-2d` (`seidel2`): the same with a dedicated 2-D LP for `r = 2` (the default
+//!   robot);
+//! - `seidel-2d-n8` (`seidel8`): for `n = 8` cables with rank 6, the fixed-size path of
+//!   `fast8` (static-basis Gauss–Jordan with row pivoting, 2-D Seidel LP naming the
+//!   contradictory half-planes, verified feasible points); anything else goes to `seidel-2d`;
+//! - `seidel-2d-n8-reuse` (`seidel2-reuse`, [`DEFAULT_ALGORITHM`]): `seidel-2d-n8` plus
+//!   reuse within an arrangement: after an infeasible point the last [`Certificate`]s
+//!   (Farkas, derived from the ≤ 3 contradictory half-planes and verified) are checked
+//!   before any factorisation, and the previous feasible point's free tensions start the LP;
+//!   it exposes the certificate behind each infeasible answer
+//!   ([`Feasibility::last_certificate`]), which the search pools per grid point and checks
+//!   column by column ([`SplitCert`]).
 //!
 //! Redundancy above [`seidel::MAXD`] (margin: `MAXD − 1`) goes to `reference` (counted as
 //! a fallback).
@@ -32,12 +35,14 @@
 //! Files, one concept each:
 //! - `problem.rs`: [`Problem`], [`Band`], [`Verdict`], [`Units`], errors;
 //! - `algorithm.rs`: the [`Feasibility`] trait, [`Outcome`], [`Stats`];
-//! - `registry.rs`: name → constructor ([`registry`], [`by_name`], [`DEFAULT_ALGORITHM`]);
+//! - `registry.rs`: name (or alias) → constructor ([`registry`], [`by_name`],
+//!   [`canonical_name`], [`DEFAULT_ALGORITHM`]);
 //! - `certificate.rs`: [`Certificate`], the Farkas inequality and its check;
 //! - `validate.rs`: [`check_problem`], [`check_problem_fast`], [`check_tensions`];
 //! - `reference.rs`: [`Reference`] (clarabel, with its retries);
 //! - `elim.rs`, `seidel.rs`: elimination with full pivoting and the d-dimensional Seidel LP;
-//! - `fast.rs`: [`FastSeidel`], the family `seidel`, `seidel2`, `seidel8`, `seidel2-reuse`;
+//! - `fast.rs`: [`FastSeidel`], the family `seidel-any`, `seidel-2d`, `seidel-2d-n8`,
+//!   `seidel-2d-n8-reuse`;
 //! - `fast8.rs`: the n = 8 kernel (static-basis elimination, 2-D LP naming its
 //!   contradictory rows, certificate from them, verification);
 //! - `split.rs`: [`SplitCert`], certificates checked column by column (the search's pools);

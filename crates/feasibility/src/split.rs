@@ -12,7 +12,7 @@
 //! [`SplitCert::term`] per column and a [`SplitCert::bound`], such that
 //!
 //! `Σ_j term(w_j, s_j) < bound`  ⇔  the certificate holds, with the same safety margins as
-//! the reuse check of `seidel2-reuse` (the box widened by a further
+//! the reuse check of `seidel-2d-n8-reuse` (the box widened by a further
 //! `1e-8·max(t_max, 1)`, the band by as much, and a `1e-12` relative rounding guard), up to
 //! the order of the summation.
 //!
@@ -247,7 +247,7 @@ mod tests {
         }
     }
 
-    /// Infeasible random problems with the certificate `seidel2-reuse` answered with.
+    /// Infeasible random problems with the certificate `seidel-2d-n8-reuse` answered with.
     fn certified_cases(seed: u64, tol: f64, cases: usize) -> Vec<(Problem, Certificate)> {
         let mut rng = Rng::new(seed);
         let mut fast = FastSeidel::new(Variant::R2Reuse);

@@ -87,7 +87,7 @@ fn vector<const N: usize>(obj: &Bound<'_, PyAny>, what: &str) -> Result<[f64; N]
 ///
 /// ``W``: (6, n) with 1 ≤ n ≤ 16 (W_TP); ``w``: (6,), the wrench the cables must produce
 /// (−w_g); ``band``: W_SW (3, n), m_e (3,), μ ≥ 0, r_d ≥ 0, or None (platform mode);
-/// ``algorithm``: a name of ``cablespace.algorithms()`` (default ``"seidel2"``); ``tol``:
+/// ``algorithm``: a name of ``cablespace.algorithms()`` (default ``cablespace.DEFAULT_ALGORITHM``, ``"seidel-2d-n8-reuse"``; earlier names are accepted); ``tol``:
 /// the boundary tolerance on the margin s*, a fraction of ``t_max`` (|s*| < tol·t_max is
 /// a boundary point). ``Robot.problem`` gives these arguments
 /// for an arrangement and a point. Runs with the GIL released.

@@ -291,7 +291,7 @@ impl Generator {
 }
 
 /// The infeasible walk and near-boundary cases among `cases` generated for `robot` (both
-/// modes, SI units, `robot` must have 8 cables), each with the certificate `seidel2-reuse` answered
+/// modes, SI units, `robot` must have 8 cables), each with the certificate `seidel-2d-n8-reuse` answered
 /// with ([`Feasibility::last_certificate`]).
 pub fn certified_cases(
     robot: &Robot,

@@ -81,13 +81,16 @@ pub fn parse_divisions(s: &str) -> Result<[u32; 3], String> {
     cablespace_model::parse_divisions(s)
 }
 
-/// A feasibility algorithm name (or alias) of the registry, returned as given.
+/// A feasibility algorithm name (or alias) of the registry, returned as its name (an
+/// alias such as `seidel2-reuse` becomes `seidel-2d-n8-reuse`: one run, one hash).
 pub fn parse_algorithm(s: &str) -> Result<String, String> {
     by_name(s).map_err(|e| e.to_string())?;
-    Ok(s.to_string())
+    Ok(cablespace_feasibility::canonical_name(s)
+        .unwrap_or(s)
+        .to_string())
 }
 
-/// The algorithm of a run in `mode`, returned as given: in equilibrium mode a tilt solver
+/// The algorithm of a run in `mode`, by its name: in equilibrium mode a tilt solver
 /// (default [`DEFAULT_SOLVER`]), in the others a feasibility algorithm (default
 /// [`DEFAULT_ALGORITHM`]).
 pub fn algorithm_for(mode: Mode, name: Option<&str>) -> Result<String, String> {
@@ -316,7 +319,7 @@ mod tests {
         assert!(parse_shard("3/2").is_err());
         assert_eq!(
             parse_algorithm("seidel2-reuse").as_deref(),
-            Ok("seidel2-reuse")
+            Ok("seidel-2d-n8-reuse")
         );
         assert!(parse_algorithm("simplex9").is_err());
         assert_eq!(

@@ -2,55 +2,41 @@
 //! writes; the rank order, the exact top-K merge of rows and the split check are the
 //! in-memory core of [`crate::merge`].
 
+use super::summary::Summary;
 use super::{BEST_WORKSPACE, FilesError, RANKING, RANKING_HEADER, SUMMARY};
 use crate::search::Shard;
 use cablespace_output::atomic::write_atomic;
-use serde_json::json;
 use std::path::{Path, PathBuf};
 
 /// Merges shard directories into `out`: the same `ranking.csv` and `best_workspace.csv` a
-/// single run writes, and a `summary.json` with summed counts.
-pub fn merge(out: &Path, dirs: &[PathBuf]) -> Result<serde_json::Value, FilesError> {
+/// single run writes, and a `summary.json` with summed counts. Returns that summary.
+pub fn merge(out: &Path, dirs: &[PathBuf]) -> Result<Summary, FilesError> {
     if dirs.is_empty() {
         return Err(FilesError::Dir {
             path: out.to_path_buf(),
             reason: "merge needs at least one shard directory".into(),
         });
     }
-    let mut summaries = Vec::new();
+    let mut summaries: Vec<Summary> = Vec::new();
     for d in dirs {
         let p = d.join(SUMMARY);
         let text = std::fs::read_to_string(&p).map_err(|e| FilesError::Dir {
             path: d.clone(),
             reason: format!("no {SUMMARY} of a finished shard ({e})"),
         })?;
-        let v: serde_json::Value =
-            serde_json::from_str(&text).map_err(|e| FilesError::Corrupt {
-                path: p.clone(),
-                reason: e.to_string(),
-            })?;
-        summaries.push(v);
+        summaries.push(Summary::from_json(&text).map_err(|e| FilesError::Corrupt {
+            path: p.clone(),
+            reason: e.to_string(),
+        })?);
     }
-    let hash = summaries[0]["run"]["hash"]
-        .as_str()
-        .unwrap_or("")
-        .to_string();
+    let hash = summaries[0].run.hash.clone();
     let mut parts: Vec<(&str, Shard)> = Vec::new();
     for (d, s) in dirs.iter().zip(&summaries) {
-        let shard: Shard = s["run"]["shard"]
-            .as_str()
-            .and_then(|t| t.parse().ok())
-            .ok_or_else(|| FilesError::Corrupt {
-                path: d.join(SUMMARY),
-                reason: "no shard".into(),
-            })?;
-        let run = s["run"]["hash"]
-            .as_str()
-            .ok_or_else(|| FilesError::Corrupt {
-                path: d.join(SUMMARY),
-                reason: "no run hash".into(),
-            })?;
-        parts.push((run, shard));
+        let shard: Shard = s.run.shard.parse().map_err(|_| FilesError::Corrupt {
+            path: d.join(SUMMARY),
+            reason: format!("`{}` is not a shard", s.run.shard),
+        })?;
+        parts.push((s.run.hash.as_str(), shard));
     }
     crate::merge::check_split(&parts).map_err(|e| {
         use crate::merge::MergeError as M;
@@ -125,7 +111,7 @@ pub fn merge(out: &Path, dirs: &[PathBuf]) -> Result<serde_json::Value, FilesErr
             ));
         }
     }
-    let top = summaries[0]["top"].as_u64().map(|k| k as usize);
+    let top = summaries[0].top;
     let rows = crate::merge::merge_rows(rows, |r| (r.0, r.1), top);
     std::fs::create_dir_all(out).map_err(|e| FilesError::Dir {
         path: out.to_path_buf(),
@@ -133,10 +119,9 @@ pub fn merge(out: &Path, dirs: &[PathBuf]) -> Result<serde_json::Value, FilesErr
     })?;
     if out.join(SUMMARY).exists() || out.join(RANKING).exists() {
         if let Ok(text) = std::fs::read_to_string(out.join(SUMMARY)) {
-            let v: serde_json::Value = serde_json::from_str(&text).unwrap_or_default();
-            if v["run"]["hash"].as_str() != Some(hash.as_str())
-                || v["run"]["shard"].as_str() != Some("0/1")
-            {
+            let ours =
+                Summary::from_json(&text).is_ok_and(|v| v.run.hash == hash && v.run.shard == "0/1");
+            if !ours {
                 return Err(FilesError::Dir {
                     path: out.to_path_buf(),
                     reason: "holds other results; nothing was overwritten: choose another OUT"
@@ -170,82 +155,59 @@ pub fn merge(out: &Path, dirs: &[PathBuf]) -> Result<serde_json::Value, FilesErr
     }
     // Summary: the first shard's, with counts summed.
     let mut merged = summaries[0].clone();
-    let sum = |f: &dyn Fn(&serde_json::Value) -> &serde_json::Value| -> u64 {
-        summaries.iter().map(|s| f(s).as_u64().unwrap_or(0)).sum()
-    };
-    merged["run"]["shard"] = json!("0/1");
-    merged["run"]["merged_from"] = json!(
-        dirs.iter()
-            .map(|d| d.display().to_string())
-            .collect::<Vec<_>>()
-    );
-    merged["counts"]["arrangements_in_shard"] =
-        json!(sum(&|s| &s["counts"]["arrangements_in_shard"]));
-    merged["counts"]["evaluated"] = json!(sum(&|s| &s["counts"]["evaluated"]));
-    merged["counts"]["pruned"] = json!(sum(&|s| &s["counts"]["pruned"]));
-    merged["counts"]["ranked"] = json!(rows.len());
-    merged["tests"] = json!(sum(&|s| &s["tests"]));
-    let wall: f64 = summaries
-        .iter()
-        .map(|s| s["wall_time_s"].as_f64().unwrap_or(0.0))
-        .sum();
-    merged["wall_time_s"] = json!(wall);
-    merged["wall_time_note"] = json!("sum over the shards");
-    merged["tests_per_second"] = json!(if wall > 0.0 {
-        merged["tests"].as_f64().unwrap_or(0.0) / wall
+    let sum = |f: &dyn Fn(&Summary) -> u64| -> u64 { summaries.iter().map(f).sum() };
+    merged.run.shard = "0/1".into();
+    merged.run.merged_from = Some(dirs.iter().map(|d| d.display().to_string()).collect());
+    merged.counts.arrangements_in_shard = sum(&|s| s.counts.arrangements_in_shard);
+    merged.counts.evaluated = sum(&|s| s.counts.evaluated);
+    merged.counts.pruned = sum(&|s| s.counts.pruned);
+    merged.counts.ranked = rows.len() as u64;
+    merged.tests = sum(&|s| s.tests);
+    merged.wall_time_s = summaries.iter().map(|s| s.wall_time_s).sum();
+    merged.wall_time_note = Some("sum over the shards".into());
+    merged.tests_per_second = if merged.wall_time_s > 0.0 {
+        merged.tests as f64 / merged.wall_time_s
     } else {
         0.0
-    });
-    for k in ["tests_without_pruning", "tests_made", "tests_saved"] {
-        merged["pruning"][k] = json!(sum(&|s| &s["pruning"][k]));
-    }
-    let without = merged["pruning"]["tests_without_pruning"]
-        .as_f64()
-        .unwrap_or(0.0);
-    merged["pruning"]["fraction_saved"] = json!(if without > 0.0 {
-        merged["pruning"]["tests_saved"].as_f64().unwrap_or(0.0) / without
+    };
+    let p = &mut merged.pruning;
+    p.tests_without_pruning = sum(&|s| s.pruning.tests_without_pruning);
+    p.tests_made = sum(&|s| s.pruning.tests_made);
+    p.tests_saved = sum(&|s| s.pruning.tests_saved);
+    p.fraction_saved = if p.tests_without_pruning > 0 {
+        p.tests_saved as f64 / p.tests_without_pruning as f64
     } else {
         0.0
-    });
-    for k in [
-        "tests",
-        "feasible_hits",
-        "infeasible_hits",
-        "slot_hits",
-        "full_solves",
-        "fallbacks",
-        "pool_hits",
-        "pool_inserts",
-    ] {
-        merged["certificates_this_run"][k] = json!(sum(&|s| &s["certificates_this_run"][k]));
-    }
-    if merged["equilibrium_this_run"].is_object() {
-        for k in [
-            "points",
-            "screened",
-            "settled_by_local_solver",
-            "global_scans",
-            "pose_evaluations",
-        ] {
-            merged["equilibrium_this_run"][k] = json!(sum(&|s| &s["equilibrium_this_run"][k]));
-        }
-    }
-    let mut hist = vec![0u64; 20];
-    for s in &summaries {
-        if let Some(a) = s["histogram"]["counts"].as_array() {
-            for (i, v) in a.iter().enumerate().take(20) {
-                hist[i] += v.as_u64().unwrap_or(0);
-            }
-        }
-    }
-    merged["histogram"]["counts"] = json!(hist);
-    merged["best"] = match rows.first() {
-        Some(&(_, _, from, _)) => summaries[from]["best"].clone(),
-        None => serde_json::Value::Null,
     };
-    write_atomic(
-        out.join(SUMMARY),
-        (serde_json::to_string_pretty(&merged).expect("json") + "\n").as_bytes(),
-    )?;
+    let c = &mut merged.certificates_this_run;
+    c.tests = sum(&|s| s.certificates_this_run.tests);
+    c.feasible_hits = sum(&|s| s.certificates_this_run.feasible_hits);
+    c.infeasible_hits = sum(&|s| s.certificates_this_run.infeasible_hits);
+    c.slot_hits = sum(&|s| s.certificates_this_run.slot_hits);
+    c.full_solves = sum(&|s| s.certificates_this_run.full_solves);
+    c.fallbacks = sum(&|s| s.certificates_this_run.fallbacks);
+    c.pool_hits = sum(&|s| s.certificates_this_run.pool_hits);
+    c.pool_inserts = sum(&|s| s.certificates_this_run.pool_inserts);
+    if let Some(e) = &mut merged.equilibrium_this_run {
+        let eq = |f: &dyn Fn(&super::summary::EquilibriumCounters) -> u64| {
+            sum(&|s| s.equilibrium_this_run.as_ref().map_or(0, f))
+        };
+        e.points = eq(&|e| e.points);
+        e.screened = eq(&|e| e.screened);
+        e.settled_by_local_solver = eq(&|e| e.settled_by_local_solver);
+        e.global_scans = eq(&|e| e.global_scans);
+        e.pose_evaluations = eq(&|e| e.pose_evaluations);
+    }
+    if let Some(sym) = &mut merged.symmetry {
+        sym.representatives = sum(&|s| s.symmetry.as_ref().map_or(0, |y| y.representatives));
+    }
+    let bins = merged.histogram.counts.len();
+    merged.histogram.counts = (0..bins)
+        .map(|i| sum(&|s| s.histogram.counts.get(i).copied().unwrap_or(0)))
+        .collect();
+    merged.best = rows
+        .first()
+        .and_then(|&(_, _, from, _)| summaries[from].best.clone());
+    write_atomic(out.join(SUMMARY), merged.to_json().as_bytes())?;
     Ok(merged)
 }
