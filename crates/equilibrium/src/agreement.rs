@@ -49,31 +49,8 @@ impl Agreement {
     }
 }
 
-/// A small deterministic generator (xorshift64*), so that a run is reproducible by its seed.
-#[derive(Debug, Clone)]
-pub struct Rng(u64);
-
-impl Rng {
-    /// A generator from `seed`.
-    pub fn new(seed: u64) -> Rng {
-        Rng(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1)
-    }
-    /// The next 64 random bits.
-    pub fn next_u64(&mut self) -> u64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        self.0.wrapping_mul(0x2545_F491_4F6C_DD1D)
-    }
-    /// Uniform in [0, 1).
-    pub fn unit(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
-    }
-    /// Uniform in 0..n.
-    pub fn below(&mut self, n: u64) -> u64 {
-        self.next_u64() % n.max(1)
-    }
-}
+/// The generator of the agreement runs (the model's xorshift64*, reproducible by its seed).
+pub use cablespace_model::rng::Rng;
 
 fn on_edge(s: &Setup, e: &Equilibrium, tol: f64) -> bool {
     e.margin.abs() < MARGIN_BAND * tol.max(1e-9 * s.force)

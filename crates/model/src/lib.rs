@@ -6,6 +6,7 @@
 pub mod arrangement;
 pub mod config;
 pub mod grid;
+pub mod rng;
 pub mod robot;
 pub mod symmetry;
 

@@ -22,6 +22,7 @@
 use crate::arrangement::Arrangements;
 use crate::config::Mode;
 use crate::grid::Grid;
+use crate::rng::Rng;
 use crate::robot::Robot;
 use nalgebra::{Matrix3, Rotation3, Unit, Vector3, Vector6};
 
@@ -85,24 +86,6 @@ pub struct Symmetry {
     grid: Grid,
     /// Candidates refused, with the first reason each failed (for reports and tests).
     pub refused: Vec<String>,
-}
-
-/// A small deterministic generator (xorshift*), for the numerical verification.
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        self.0.wrapping_mul(0x2545_F491_4F6C_DD1D)
-    }
-    fn below(&mut self, n: u64) -> u64 {
-        self.next() % n.max(1)
-    }
-    fn unit(&mut self) -> f64 {
-        (self.next() >> 11) as f64 / (1u64 << 53) as f64
-    }
 }
 
 impl Element {
@@ -575,7 +558,7 @@ fn verify(robot: &Robot, mode: Mode, grid: &Grid, el: &Element, seed: u64) -> Re
         refused: Vec::new(),
     };
     let total = sym.numbering.count();
-    let mut rng = Rng(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1);
+    let mut rng = Rng::new(seed);
     let fail = |what: String| Err(format!("{}: numerical check failed: {what}", el.name()));
     let close = |a: &Vector6<f64>, b: &Vector6<f64>, scale: f64| (a - b).norm() <= 1e-9 * scale;
     let wg = robot.gravity_wrench();
@@ -678,7 +661,7 @@ mod tests {
     fn orbits_are_involutive_for_a_mirror() {
         let r = Robot::preset("ls2n-psw").unwrap();
         let s = Symmetry::detect(&r, Mode::Hybrid, &r.workspace.grid);
-        let mut rng = Rng(7);
+        let mut rng = Rng::new(7);
         for _ in 0..1000 {
             let id = rng.below(s.numbering.count());
             let m = s.map_id(1, id);
