@@ -616,62 +616,17 @@ impl FastSeidel {
 }
 
 /// Seidel's LP in 2-D for a feasible point: `rows` are `[a0, a1, b]` (a·z ≤ b, max-norm
-/// normalised or zero), the box is `[lo, hi]²`. Deterministic (fixed order).
+/// normalised or zero), the box is `[lo, hi]²`, started at its centre: the crate's one 2-D LP
+/// (`fast8::seidel2_ids`), without the names of the contradictory rows.
 fn seidel2(rows: &[[f64; 3]], lo: f64, hi: f64, eps: f64) -> Option<[f64; 2]> {
     if lo > hi + eps {
         return None;
     }
     let mid = 0.5 * (lo + hi);
-    let mut z = [mid, mid];
-    for i in 0..rows.len() {
-        let [a0, a1, b] = rows[i];
-        if a0 * z[0] + a1 * z[1] - b <= eps {
-            continue;
-        }
-        // On the line a·z = b: eliminate the larger coefficient.
-        let (k, o) = if a0.abs() >= a1.abs() { (0, 1) } else { (1, 0) };
-        let ak = rows[i][k];
-        if ak.abs() <= 1e-12 {
-            return None; // 0 ≤ b < −eps
-        }
-        // z_k = c0 + q z_o
-        let c0 = b / ak;
-        let q = -rows[i][o] / ak;
-        // z_o interval from the box on z_o and on z_k.
-        let (mut l, mut h) = (lo, hi);
-        let mut bound = |a: f64, bb: f64| -> bool {
-            // a · z_o ≤ bb
-            if a > 1e-12 {
-                h = h.min(bb / a);
-            } else if a < -1e-12 {
-                l = l.max(bb / a);
-            } else if bb < -eps {
-                return false;
-            }
-            true
-        };
-        // lo ≤ c0 + q z_o ≤ hi
-        if !bound(q, hi - c0) || !bound(-q, c0 - lo) {
-            return None;
-        }
-        for rj in &rows[..i] {
-            // rj.a_k (c0 + q z_o) + rj.a_o z_o ≤ rj.b
-            let a = rj[o] + rj[k] * q;
-            let bb = rj[2] - rj[k] * c0;
-            let nrm = rj[0].abs().max(rj[1].abs()).max(1e-300);
-            let _ = nrm;
-            if !bound(a, bb) {
-                return None;
-            }
-        }
-        if l > h + eps {
-            return None;
-        }
-        let zo = 0.5 * (l + h);
-        z[o] = zo;
-        z[k] = c0 + q * zo;
+    match seidel2_ids(rows, lo, hi, eps, [mid, mid]) {
+        Lp2::Feasible(z, _) => Some(z),
+        Lp2::Infeasible(_) => None,
     }
-    Some(z)
 }
 
 impl FastSeidel {

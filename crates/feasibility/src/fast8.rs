@@ -234,6 +234,47 @@ pub(crate) fn build_rows(p: &Problem, e: &Elim8, tol: f64, rows: &mut Rows8) {
     }
 }
 
+/// The half-planes `a · z ≤ b` of a 2-D LP ([`seidel2_ids`]).
+pub(crate) trait HalfPlanes {
+    /// Number of half-planes.
+    fn count(&self) -> usize;
+    /// Normal `a` of half-plane `i`.
+    fn normal(&self, i: usize) -> [f64; 2];
+    /// Right-hand side `b` of half-plane `i`.
+    fn rhs(&self, i: usize) -> f64;
+}
+
+impl HalfPlanes for Rows8 {
+    #[inline(always)]
+    fn count(&self) -> usize {
+        self.m
+    }
+    #[inline(always)]
+    fn normal(&self, i: usize) -> [f64; 2] {
+        self.a[i]
+    }
+    #[inline(always)]
+    fn rhs(&self, i: usize) -> f64 {
+        self.b[i]
+    }
+}
+
+/// Rows `[a0, a1, b]`.
+impl HalfPlanes for [[f64; 3]] {
+    #[inline(always)]
+    fn count(&self) -> usize {
+        self.len()
+    }
+    #[inline(always)]
+    fn normal(&self, i: usize) -> [f64; 2] {
+        [self[i][0], self[i][1]]
+    }
+    #[inline(always)]
+    fn rhs(&self, i: usize) -> f64 {
+        self[i][2]
+    }
+}
+
 /// Box half-plane ids of the 2-D LP: `z_j ≤ hi` is `BOX_HI + j`, `z_j ≥ lo` is `BOX_LO + j`.
 pub(crate) const BOX_HI: u8 = 32;
 pub(crate) const BOX_LO: u8 = 34;
@@ -255,26 +296,37 @@ pub(crate) enum Lp2 {
 /// rows up to `i` have a common point `q`, the segment `z q` crosses the line of row `i`
 /// inside the earlier rows' region; so an empty 1-D interval on that line proves that the
 /// rows up to `i` (precisely: row `i` and the two that bound the interval) are infeasible.
+///
+/// The one 2-D LP of the crate: the n = 8 kernel calls it on [`Rows8`], the general path
+/// (`fast.rs`) on a slice of `[a0, a1, b]` rows. Its ids name rows only below 32 (the box
+/// ids follow); the general path, which may have more rows, ignores them.
 #[inline]
-pub(crate) fn seidel2_ids(rows: &Rows8, lo: f64, hi: f64, eps: f64, z0: [f64; 2]) -> Lp2 {
+pub(crate) fn seidel2_ids<H: HalfPlanes + ?Sized>(
+    rows: &H,
+    lo: f64,
+    hi: f64,
+    eps: f64,
+    z0: [f64; 2],
+) -> Lp2 {
     let mut z = z0;
     let mut moved = false;
-    let m = rows.m;
+    let m = rows.count();
     for i in 0..m {
-        let [a0, a1] = rows.a[i];
-        let b = rows.b[i];
+        let [a0, a1] = rows.normal(i);
+        let b = rows.rhs(i);
         if a0 * z[0] + a1 * z[1] - b <= eps {
             continue;
         }
         moved = true;
         let (k, o) = if a0.abs() >= a1.abs() { (0, 1) } else { (1, 0) };
-        let ak = rows.a[i][k];
+        let ai = [a0, a1];
+        let ak = ai[k];
         if ak.abs() <= 1e-12 {
             return Lp2::Infeasible([i as u8, NO_ID, NO_ID]); // 0 ≤ b < −eps
         }
         // z_k = c0 + q z_o on the line.
         let c0 = b / ak;
-        let q = -rows.a[i][o] / ak;
+        let q = -ai[o] / ak;
         let (mut l, mut h) = (lo, hi);
         let (mut lid, mut hid) = (BOX_LO + o as u8, BOX_HI + o as u8);
         // a · z_o ≤ bb from half-plane `id`; Err(id) for a constant contradiction.
@@ -301,8 +353,8 @@ pub(crate) fn seidel2_ids(rows: &Rows8, lo: f64, hi: f64, eps: f64, z0: [f64; 2]
             .and_then(|_| bound(-q, c0 - lo, BOX_LO + k as u8))
             .and_then(|_| {
                 for j in 0..i {
-                    let rj = rows.a[j];
-                    bound(rj[o] + rj[k] * q, rows.b[j] - rj[k] * c0, j as u8)?;
+                    let rj = rows.normal(j);
+                    bound(rj[o] + rj[k] * q, rows.rhs(j) - rj[k] * c0, j as u8)?;
                 }
                 Ok(())
             });
