@@ -2,7 +2,10 @@
 //!
 //! The same inequality is evaluated, for speed, by the n = 8 kernel (`fast8::cert_valid8`,
 //! with the reuse margins of `split`), its prefilter and the column-separable form
-//! [`crate::SplitCert`]; the unit tests of `split` check those against each other.
+//! [`crate::SplitCert`]. The unit tests of `split` hold them to this statement: the kernel's
+//! check is [`Certificate::gap`] at `tol + STRONG·t_max` outside rounding and implies
+//! [`Certificate::is_valid`]; the prefilter never rejects what the check accepts; the split
+//! form decides as the kernel's check.
 
 use crate::problem::{MAX_CABLES, Problem};
 use nalgebra::{Vector3, Vector6};

@@ -165,7 +165,7 @@ impl SplitCert {
 
 #[cfg(test)]
 mod tests {
-    use super::SplitCert;
+    use super::{STRONG, SplitCert};
     use crate::fast8::cert_valid8;
     use crate::problem::DEFAULT_TOL;
     use crate::{Band, Certificate, FastSeidel, Feasibility, MAX_CABLES, Problem, Variant};
@@ -310,5 +310,50 @@ mod tests {
         }
         println!("{compared} comparisons, {held} certified");
         assert!(compared > 10_000 && held > 1_000, "{compared} {held}");
+    }
+
+    /// The n = 8 kernel's check and its prefilter against the one statement of the Farkas
+    /// inequality ([`Certificate::gap`]): `cert_valid8` at `tol` is the statement at
+    /// `tol + STRONG·t_max` (outside rounding), it implies [`Certificate::is_valid`] at
+    /// `tol`, and the prefilter never rejects a certificate the check accepts.
+    #[test]
+    fn kernel_check_and_prefilter_follow_the_one_statement() {
+        let tol = DEFAULT_TOL;
+        let cases = certified_cases(5, tol, 20_000);
+        let mut rng = Rng::new(11);
+        let (mut compared, mut held, mut rejected) = (0u64, 0u64, 0u64);
+        for (p, c) in &cases {
+            for k in 0..5 {
+                let q = if k == 0 {
+                    *p
+                } else {
+                    let d = &cases[rng.below(cases.len())].0;
+                    swap_column(p, d, rng.below(8), rng.below(8))
+                };
+                let tol_n = tol * q.t_max;
+                let kernel = cert_valid8(c, &q, tol_n);
+                let (gap, guard) = c.gap(&q, tol_n + STRONG * q.t_max);
+                // guard = 1e-12 × the magnitudes: decide outside 1e-6 of them.
+                if (gap - guard).abs() > 1e6 * guard {
+                    assert_eq!(
+                        kernel,
+                        gap > guard,
+                        "case {compared}: gap {gap}, guard {guard}"
+                    );
+                    compared += 1;
+                }
+                if kernel {
+                    assert!(c.is_valid(&q, tol_n), "case {compared}");
+                    held += 1;
+                }
+                let pre = crate::fast8::CertPrefilter::new(&q, tol_n);
+                if !pre.may_hold(c) {
+                    assert!(!kernel, "the prefilter rejected a valid certificate");
+                    rejected += 1;
+                }
+            }
+        }
+        println!("{compared} compared, {held} held, {rejected} rejected by the prefilter");
+        assert!(compared > 10_000 && held > 1_000 && rejected > 1_000);
     }
 }
