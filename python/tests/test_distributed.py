@@ -169,6 +169,8 @@ def test_dask_task_errors_keep_their_type(client: Any, robot: Robot) -> None:
 def test_dask_ctrl_c_cancels_the_futures(client: Any, robot: Robot) -> None:
     if threading.current_thread() is not threading.main_thread():
         pytest.skip("signals are delivered to the main thread only")
+    if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+        pytest.skip("SIGINT is ignored in this process (started in the background without job control)")
     timer = threading.Timer(0.5, lambda: os.kill(os.getpid(), signal.SIGINT))
     t0 = time.monotonic()
     timer.start()
@@ -244,6 +246,8 @@ def test_ray_task_errors_keep_their_type(ray_cluster: Any, robot: Robot) -> None
 def test_ray_ctrl_c_cancels_the_tasks(ray_cluster: Any, robot: Robot) -> None:
     if threading.current_thread() is not threading.main_thread():
         pytest.skip("signals are delivered to the main thread only")
+    if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+        pytest.skip("SIGINT is ignored in this process (started in the background without job control)")
     timer = threading.Timer(0.5, lambda: os.kill(os.getpid(), signal.SIGINT))
     t0 = time.monotonic()
     timer.start()

@@ -159,6 +159,8 @@ def test_workspace_releases_the_gil(robot: Robot) -> None:
 def test_ctrl_c_interrupts_the_search(robot: Robot) -> None:
     if threading.current_thread() is not threading.main_thread():
         pytest.skip("signals are delivered to the main thread only")
+    if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+        pytest.skip("SIGINT is ignored in this process (started in the background without job control)")
     timer = threading.Timer(0.5, lambda: os.kill(os.getpid(), signal.SIGINT))
     t0 = time.monotonic()
     timer.start()
