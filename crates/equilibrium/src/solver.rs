@@ -103,10 +103,10 @@ impl Directions {
 
     /// The directions for `s`.
     fn of(&mut self, s: &Setup) -> &[Vector3<f64>] {
-        if !Arc::ptr_eq(&self.maps, &s.tilt_maps) && *self.maps != *s.tilt_maps {
-            self.maps = s.tilt_maps.clone();
-            self.dirs = symmetric_directions(self.count, &self.maps);
-        } else if !Arc::ptr_eq(&self.maps, &s.tilt_maps) {
+        if !Arc::ptr_eq(&self.maps, &s.tilt_maps) {
+            if *self.maps != *s.tilt_maps {
+                self.dirs = symmetric_directions(self.count, &s.tilt_maps);
+            }
             self.maps = s.tilt_maps.clone();
         }
         &self.dirs

@@ -144,9 +144,17 @@ impl Element {
         (map, sorted)
     }
 
-    /// A human-readable name, e.g. `reflection through the vertical plane x = 0`.
+    /// A human-readable name ([`Kind::name`]).
     pub fn name(&self) -> String {
-        match &self.kind {
+        self.kind.name()
+    }
+}
+
+impl Kind {
+    /// A human-readable name, e.g. `reflection through the vertical plane with normal
+    /// [1.000000, 0.000000, 0.000000]`.
+    pub fn name(&self) -> String {
+        match self {
             Kind::Identity => "identity".into(),
             Kind::Rotation { deg } => format!("rotation by {deg:.6}° about the vertical axis"),
             Kind::Reflection { normal } => format!(
@@ -250,14 +258,6 @@ impl Symmetry {
         v.sort_unstable();
         v.dedup();
         v
-    }
-
-    /// The element that maps the representative of `id`'s orbit to `id`.
-    pub fn element_from_representative(&self, id: u64) -> usize {
-        let r = self.representative(id);
-        (0..self.order())
-            .find(|&g| self.map_id(g, r) == id)
-            .expect("id is in its representative's orbit")
     }
 
     /// Index of the grid point that point `idx` maps to under element `g`.
@@ -372,17 +372,7 @@ fn check(
     let det = s.determinant().signum();
     let d = diagonal(robot);
     let tol = POSITION_TOL * d;
-    let name = Element {
-        kind: kind.clone(),
-        linear: *s,
-        det,
-        centre,
-        exits: Vec::new(),
-        anchors: Vec::new(),
-        loops: Vec::new(),
-        candidates: Vec::new(),
-    }
-    .name();
+    let name = kind.name();
     let fail = |what: String| Err(format!("{name}: {what}"));
     let map = |x: &Vector3<f64>| s * (x - centre) + centre;
     // Exits to exits.

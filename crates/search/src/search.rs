@@ -402,6 +402,12 @@ impl TopK {
         }
         (self.heap.len() == self.k).then(|| self.heap.peek().map_or(0, |r| r.0))
     }
+
+    /// Pushes `c` once for each of `times` arrangements (an orbit's members); the last
+    /// threshold, if there is one.
+    fn push_times(&mut self, c: u32, times: usize) -> Option<u32> {
+        (0..times).filter_map(|_| self.push(c)).last()
+    }
 }
 
 /// Runs (or continues) the search of `state` with `eval`.
@@ -457,12 +463,12 @@ pub fn run(
             heap: BinaryHeap::new(),
         };
         for (id, c) in state.own() {
-            if c != PRUNED && c != PENDING && c != ORBIT {
-                for _ in 0..state.members(id).len() {
-                    if let Some(th) = t.push(c) {
-                        threshold.store(th, Ordering::Relaxed);
-                    }
-                }
+            if c != PRUNED
+                && c != PENDING
+                && c != ORBIT
+                && let Some(th) = t.push_times(c, state.members(id).len())
+            {
+                threshold.store(th, Ordering::Relaxed);
             }
         }
         Mutex::new(t)
@@ -470,11 +476,8 @@ pub fn run(
     // A representative's N_S counts once for every member of its orbit.
     let push_orbit = |t: &Mutex<TopK>, st: &SearchState, id: u64, n: u32| {
         let members = st.members(id).len();
-        let mut t = t.lock().unwrap();
-        for _ in 0..members {
-            if let Some(th) = t.push(n) {
-                threshold.fetch_max(th, Ordering::Relaxed);
-            }
+        if let Some(th) = t.lock().unwrap().push_times(n, members) {
+            threshold.fetch_max(th, Ordering::Relaxed);
         }
     };
     let tests = AtomicU64::new(0);
