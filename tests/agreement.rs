@@ -161,7 +161,8 @@ fn reused_certificates_never_change_an_answer() {
 #[test]
 fn split_certificates_are_sound_on_other_columns() {
     use cablespace::feasibility::SplitCert;
-    use cablespace::search::cases::{Rng, certified_cases, swap_column};
+    use cablespace::search::cases::Rng;
+    use cablespace_testkit::certified_cases;
     let tol = DEFAULT_TOL;
     let cases = certified_cases(&robot(), 11, tol, 20_000);
     let mut rng = Rng::new(5);
@@ -177,7 +178,7 @@ fn split_certificates_are_sound_on_other_columns() {
             let mut q = *p;
             for _ in 0..1 + rng.below(2) {
                 let d = &cases[rng.below(cases.len())].0;
-                q = swap_column(&q, d, rng.below(8), rng.below(8));
+                q = q.with_column_of(d, rng.below(8), rng.below(8));
             }
             tried += 1;
             if split.holds(&q) {

@@ -175,6 +175,18 @@ pub fn length_unit(arm: f64) -> f64 {
 }
 
 impl Problem {
+    /// This problem with its column `j` replaced by column `i` of `donor` (plate and, in
+    /// hybrid mode, wrist column): the tests' way of moving a certificate to a neighbouring
+    /// problem.
+    pub fn with_column_of(&self, donor: &Problem, j: usize, i: usize) -> Problem {
+        let mut q = *self;
+        q.w_tp.set_column(j, &donor.w_tp.column(i).into_owned());
+        if let (Some(bq), Some(bd)) = (q.band.as_mut(), donor.band.as_ref()) {
+            bq.w_sw.set_column(j, &bd.w_sw.column(i).into_owned());
+        }
+        q
+    }
+
     /// The units this problem is solved in (see [`Units`]); [`Units::ONE`] for a problem
     /// built in units (the search's problems are). Assumes a checked problem.
     #[inline]

@@ -171,26 +171,7 @@ mod tests {
     use crate::{Band, Certificate, FastSeidel, Feasibility, MAX_CABLES, Problem, Variant};
     use nalgebra::{SMatrix, Vector3, Vector6};
 
-    /// SplitMix64.
-    struct Rng(u64);
-    impl Rng {
-        fn new(seed: u64) -> Self {
-            Rng(seed ^ 0x9E37_79B9_7F4A_7C15)
-        }
-        fn next_u64(&mut self) -> u64 {
-            self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-            let mut z = self.0;
-            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-            z ^ (z >> 31)
-        }
-        fn range(&mut self, a: f64, b: f64) -> f64 {
-            a + (b - a) * ((self.next_u64() >> 11) as f64 / (1u64 << 53) as f64)
-        }
-        fn below(&mut self, n: usize) -> usize {
-            (self.next_u64() % n as u64) as usize
-        }
-    }
+    use cablespace_model::rng::SplitMix64 as Rng;
 
     /// A random 8-cable problem: cables from random exits above to random anchors of a
     /// plate (no robot model here: the certificate algebra does not care), a weight, and
@@ -265,16 +246,6 @@ mod tests {
         out
     }
 
-    /// `p` with its column `j` replaced by column `i` of `donor`.
-    fn swap_column(p: &Problem, donor: &Problem, j: usize, i: usize) -> Problem {
-        let mut q = *p;
-        q.w_tp.set_column(j, &donor.w_tp.column(i).into_owned());
-        if let (Some(bq), Some(bd)) = (q.band.as_mut(), donor.band.as_ref()) {
-            bq.w_sw.set_column(j, &bd.w_sw.column(i).into_owned());
-        }
-        q
-    }
-
     /// The split form decides exactly as the algorithm's own check, on the problem the
     /// certificate came from and on problems with columns of other cases swapped in; and in
     /// platform mode a certificate's λ is ignored by both.
@@ -296,7 +267,7 @@ mod tests {
                     *p
                 } else {
                     let d = &cases[rng.below(cases.len())].0;
-                    swap_column(p, d, rng.below(8), rng.below(8))
+                    p.with_column_of(d, rng.below(8), rng.below(8))
                 };
                 let a = split.holds(&q);
                 assert_eq!(
@@ -328,7 +299,7 @@ mod tests {
                     *p
                 } else {
                     let d = &cases[rng.below(cases.len())].0;
-                    swap_column(p, d, rng.below(8), rng.below(8))
+                    p.with_column_of(d, rng.below(8), rng.below(8))
                 };
                 let tol_n = tol * q.t_max;
                 let kernel = cert_valid8(c, &q, tol_n);

@@ -3,49 +3,12 @@
 //! model (`cablespace-model` through [`Evaluator`]), for any robot config.
 
 use crate::eval::Evaluator;
-use cablespace_feasibility::{
-    Case, CaseKind, Certificate, FastSeidel, Feasibility, Problem, Tensions, Variant,
-};
+use cablespace_feasibility::{Case, CaseKind, FastSeidel, Feasibility, Problem, Tensions, Variant};
 use cablespace_model::{Arrangement, Mode, Robot};
 use nalgebra::{Vector3, Vector6};
 
-/// A small deterministic generator (SplitMix64).
-#[derive(Clone, Debug)]
-pub struct Rng(u64);
-
-impl Rng {
-    /// Seeded generator.
-    pub fn new(seed: u64) -> Self {
-        Rng(seed ^ 0x9E37_79B9_7F4A_7C15)
-    }
-    /// Next 64 random bits.
-    pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    /// Uniform in [0, 1).
-    pub fn unit(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
-    }
-    /// Uniform in [a, b).
-    pub fn range(&mut self, a: f64, b: f64) -> f64 {
-        a + (b - a) * self.unit()
-    }
-    /// Uniform integer in 0..n (n > 0).
-    pub fn below(&mut self, n: usize) -> usize {
-        (self.next_u64() % n as u64) as usize
-    }
-    /// Fisher–Yates shuffle.
-    pub fn shuffle<T>(&mut self, v: &mut [T]) {
-        for i in (1..v.len()).rev() {
-            let j = self.below(i + 1);
-            v.swap(i, j);
-        }
-    }
-}
+/// The cases' generator (SplitMix64, from the model's generators).
+pub use cablespace_model::rng::SplitMix64 as Rng;
 
 /// Generates cases of one robot deterministically from a seed: sequences of 8 points of a
 /// random walk of a random arrangement, with near-boundary and degenerate cases mixed in
@@ -288,46 +251,4 @@ impl Generator {
             self.refill();
         }
     }
-}
-
-/// The infeasible walk and near-boundary cases among `cases` generated for `robot` (both
-/// modes, SI units, `robot` must have 8 cables), each with the certificate `seidel-2d-n8-reuse` answered
-/// with ([`Feasibility::last_certificate`]).
-pub fn certified_cases(
-    robot: &Robot,
-    seed: u64,
-    tol: f64,
-    cases: usize,
-) -> Vec<(Problem, Certificate)> {
-    let mut generator = Generator::new(robot, &[Mode::Platform, Mode::Hybrid], seed, tol);
-    generator.si = Some(true);
-    let mut fast = FastSeidel::new(Variant::R2Reuse);
-    let mut out = Vec::new();
-    for _ in 0..cases {
-        let case = generator.next_case();
-        if case.starts_sequence {
-            fast.reset();
-        }
-        let p = case.problem;
-        if p.n != 8 || case.kind == CaseKind::Degenerate {
-            continue;
-        }
-        if fast.counts(&p, tol) == Ok(false)
-            && let Some(c) = fast.last_certificate()
-        {
-            out.push((p, c));
-        }
-    }
-    out
-}
-
-/// `p` with its column `j` replaced by column `i` of `donor` (plate and, in hybrid mode,
-/// wrist column).
-pub fn swap_column(p: &Problem, donor: &Problem, j: usize, i: usize) -> Problem {
-    let mut q = *p;
-    q.w_tp.set_column(j, &donor.w_tp.column(i).into_owned());
-    if let (Some(bq), Some(bd)) = (q.band.as_mut(), donor.band.as_ref()) {
-        bq.w_sw.set_column(j, &bd.w_sw.column(i).into_owned());
-    }
-    q
 }
