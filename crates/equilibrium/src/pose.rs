@@ -216,7 +216,8 @@ impl Pose {
         t.iter().all(|x| x.is_finite()).then_some((t, res))
     }
 
-    fn motion_from(q: &SMatrix<f64, 6, 5>) -> Option<Vector6<f64>> {
+    /// The unit null vector of Mᵀ from the Q of M's QR factorisation.
+    pub fn motion_from(q: &SMatrix<f64, 6, 5>) -> Option<Vector6<f64>> {
         // ν νᵀ = I − Q Qᵀ: take the column of that projector with the largest diagonal.
         let mut best = (0usize, -1.0f64);
         for k in 0..6 {

@@ -10,12 +10,21 @@
 //! sum of these bounds weighted by the tensions. The screen asks whether any t̄ in
 //! the bounds (widened by the tolerance) meets that band: an LP, solved exactly by the
 //! feasibility crate's Seidel LP. Only an infeasible LP, relaxed by [`RELAX`], rejects.
+//!
+//! Certificate pool: most cells' LPs are infeasible, and cells of nearby points of one
+//! arrangement fail for the same reason. When an LP fails, the constraints its recursion
+//! found in conflict ([`Lp::conflict`]) give the multipliers of a Farkas certificate λ of
+//! the rows ([`CellBand::certifies`] checks it: h(λ) > 0 beyond rounding and beyond the LP's
+//! own tolerance); the verified certificates of the arrangement are kept, and a later cell
+//! that one of them certifies is rejected without solving its LP. A certificate is a proof,
+//! and it only rejects what the LP rejects, so the pool changes no verdict (tested against
+//! a screen that solves every LP).
 
-use crate::pose::Pose;
+use crate::pose::{Matrix6x5, Pose};
 use crate::setup::Setup;
 use cablespace_feasibility::MAX_CABLES;
 use cablespace_feasibility::seidel::{Lp, MAXD, MAXROWS, NONE};
-use nalgebra::Vector3;
+use nalgebra::{Vector3, Vector6};
 
 /// How much the screen LP is relaxed (non-dimensional: rows and bounds, in units of F): a
 /// point is rejected only when even the relaxed LP is infeasible, far beyond its rounding.
@@ -30,9 +39,85 @@ pub struct Screen {
     pub rejected: u64,
     /// Of those, the points that needed the 27 cells.
     pub cells: u64,
-    /// LPs solved.
+    /// LPs built (cells screened).
     pub lps: u64,
+    /// Of those, the cells rejected by a Farkas certificate found without solving the LP.
+    pub certified: u64,
+    /// Whether certificates are pooled (on by default; off, every cell's LP is solved: the
+    /// tests' reference for the pool).
+    pub pooling: bool,
     stack: Vec<(Vector3<f64>, f64, usize)>,
+    band: CellBand,
+    /// Certificates learnt for the current arrangement (a ring, cleared when the setup
+    /// changes). A certificate only ever rejects a cell whose LP is infeasible beyond the
+    /// LP's own tolerance ([`CellBand::certifies`]), so the pool saves LPs without changing
+    /// a verdict.
+    pool: [Vector6<f64>; POOL],
+    n_pool: usize,
+    /// The exits and anchors of the setup the pool belongs to.
+    key: [(Vector3<f64>, Vector3<f64>); crate::setup::MAX_CABLES],
+}
+
+/// Certificates kept per point.
+const POOL: usize = 16;
+/// Ids of the screen LP's box bounds (its rows are 0..12).
+const LO_ID: usize = 16;
+const HI_ID: usize = 24;
+
+/// The data of one cell's screen LP, in its non-dimensional units: the box lo ≤ t̄ ≤ hi and
+/// the rows σ(M_r t̄ + w_r) − E_r t̄ ≤ b0_r for σ = ±1, r = 1..6 (E_r = `e[0]` for the force
+/// rows, `e[1]` for the moment rows).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct CellBand {
+    n: usize,
+    m: Matrix6x5,
+    w: Vector6<f64>,
+    lo: [f64; MAXD],
+    hi: [f64; MAXD],
+    e: [[f64; MAXD]; 2],
+    b0: [f64; 6],
+    /// The factor each row was scaled by when pushed (its id's entry).
+    f: [f64; 12],
+    /// The LP's feasibility tolerance on its scaled rows.
+    eps: f64,
+}
+
+impl CellBand {
+    /// h(λ) = min over the box of (Mᵀλ − Eᵀ|λ|)·t̄ + λ·w − |λ|·b0 (the combination of the
+    /// rows with the non-negative multipliers max(±λ_r, 0)), and a bound on its rounding.
+    pub fn value(&self, lambda: &Vector6<f64>) -> (f64, f64) {
+        let (mut h, mut size) = (0.0, 0.0);
+        for k in 0..self.n {
+            let mut c = 0.0;
+            for r in 0..6 {
+                c += lambda[r] * self.m[(r, k)] - lambda[r].abs() * self.e[r / 3][k];
+            }
+            let v = (c * self.lo[k]).min(c * self.hi[k]);
+            h += v;
+            size += c.abs() * self.lo[k].abs().max(self.hi[k].abs());
+        }
+        for r in 0..6 {
+            h += lambda[r] * self.w[r] - lambda[r].abs() * self.b0[r];
+            size += (lambda[r] * self.w[r]).abs() + lambda[r].abs() * self.b0[r];
+        }
+        (h, size)
+    }
+
+    /// Whether λ is a Farkas certificate of the LP's infeasibility: h(λ) > 0 by far more than
+    /// its rounding (10⁻⁹ of the magnitudes summed). Then no t̄ in the box satisfies the rows
+    /// (every such t̄ would give h(λ) ≤ 0), so the cell holds no balanced orientation.
+    pub fn certifies(&self, lambda: &Vector6<f64>) -> bool {
+        let (h, size) = self.value(lambda);
+        // Beyond rounding, and beyond what the LP's own tolerance (`eps` on each row scaled
+        // by its factor f) could absorb: a cell this rejects, the LP rejects too, so the
+        // verdicts do not depend on which certificates a pool holds.
+        let mut slack = 0.0;
+        for r in 0..6 {
+            let f = self.f[2 * r].min(self.f[2 * r + 1]);
+            slack += lambda[r].abs() / f;
+        }
+        h.is_finite() && h > 1e-9 * size + self.eps * slack
+    }
 }
 
 impl std::fmt::Debug for Screen {
@@ -60,7 +145,13 @@ impl Screen {
             rejected: 0,
             cells: 0,
             lps: 0,
+            certified: 0,
+            pooling: true,
             stack: Vec::with_capacity(64),
+            band: CellBand::default(),
+            pool: [Vector6::zeros(); POOL],
+            n_pool: 0,
+            key: [(Vector3::zeros(), Vector3::zeros()); crate::setup::MAX_CABLES],
         }
     }
 
@@ -77,19 +168,32 @@ impl Screen {
         center: &Vector3<f64>,
         chord: f64,
     ) -> bool {
+        let mut band = CellBand::default();
+        Screen::build_band(lp, s, p, tol, center, chord, &mut band).is_some()
+    }
+
+    /// [`Screen::build`], also writing the LP's data to `band` (for
+    /// [`CellBand::certifies`]); the pose at the centre, `None` when it cannot be built.
+    fn build_band(
+        lp: &mut Lp,
+        s: &Setup,
+        p: &Vector3<f64>,
+        tol: f64,
+        center: &Vector3<f64>,
+        chord: f64,
+        band: &mut CellBand,
+    ) -> Option<Pose> {
         if s.n_eff > MAXD || 12 > MAXROWS {
-            return false;
+            return None;
         }
-        let Some(pose) = Pose::new(s, p, center) else {
-            return false;
-        };
+        let pose = Pose::new(s, p, center)?;
         let (mut ef, mut em) = ([0.0; MAX_CABLES], [0.0; MAX_CABLES]);
         for j in 0..s.n {
             let b = s.anchor[j].norm();
             let delta = chord * b;
             let l0 = pose.len[j];
             if !(delta < l0) {
-                return false;
+                return None;
             }
             let eu = 2.0 * delta / l0;
             ef[j] = eu;
@@ -120,10 +224,12 @@ impl Screen {
             let lo = (s.lo[k] - tol) * inv_f - RELAX;
             let hi = (s.hi[k] + tol) * inv_f + RELAX;
             if !(lo <= hi) {
-                return false;
+                return None;
             }
             lp.lo[k] = lo;
             lp.hi[k] = hi;
+            lp.lo_id[k] = (LO_ID + k) as u16;
+            lp.hi_id[k] = (HI_ID + k) as u16;
             kf[k] = f;
             km[k] = m / s.length;
             // |t̄| ≤ t̄ + 2 max(0, −lo): a negative lower bound adds a constant.
@@ -132,22 +238,27 @@ impl Screen {
             e0m += m * neg * s.force;
         }
         let e0 = [e0f * inv_f, e0m * inv_fl];
+        band.n = s.n_eff;
+        band.eps = lp.eps;
+        band.m = pose.m;
+        band.w = pose.w;
+        band.lo = lp.lo;
+        band.hi = lp.hi;
+        band.e = [kf, km];
         let mut a = [0.0; MAXD];
         for r in 0..6 {
             let e = if r < 3 { &kf } else { &km };
             let b0 = e0[r / 3] * (1.0 + 1e-9) + RELAX;
+            band.b0[r] = b0;
             for sign in [1.0, -1.0] {
                 for k in 0..s.n_eff {
                     a[k] = sign * pose.m[(r, k)] - e[k];
                 }
-                lp.push(
-                    &a,
-                    b0 - sign * pose.w[r],
-                    (2 * r) as u16 + (sign < 0.0) as u16,
-                );
+                let id = 2 * r + (sign < 0.0) as usize;
+                band.f[id] = lp.push(&a, b0 - sign * pose.w[r], id as u16);
             }
         }
-        true
+        Some(pose)
     }
 
     /// Whether the screen proves that no orientation within θ_max balances the plate at `p`
@@ -161,6 +272,7 @@ impl Screen {
     /// most ρ|b|. The point is rejected when every cube is.
     pub fn rejects(&mut self, s: &Setup, p: &Vector3<f64>, tol: f64) -> bool {
         self.tested += 1;
+        self.begin(s);
         let theta = s.tilt_max * (1.0 + 1e-9);
         let whole = 2.0 * (theta / 2.0).min(std::f64::consts::FRAC_PI_2).sin();
         if self.rejects_cell(s, p, tol, &Vector3::zeros(), whole) {
@@ -192,6 +304,7 @@ impl Screen {
     /// [`Screen::rejects`]).
     pub fn rejects_ball(&mut self, s: &Setup, p: &Vector3<f64>, tol: f64) -> bool {
         self.tested += 1;
+        self.begin(s);
         let theta = s.tilt_max * (1.0 + 1e-9);
         let whole = 2.0 * (theta / 2.0).min(std::f64::consts::FRAC_PI_2).sin();
         let r = self.rejects_cell(s, p, tol, &Vector3::zeros(), whole);
@@ -216,6 +329,7 @@ impl Screen {
         let theta = s.tilt_max * (1.0 + 1e-9);
         let h0 = theta / 3.0;
         self.stack.clear();
+        self.begin(s);
         // Popped centre cube first: the likeliest to hold an equilibrium.
         for k in (0..27).filter(|&k| k != 13).chain([13]) {
             let c = Vector3::new(
@@ -271,10 +385,102 @@ impl Screen {
         chord: f64,
     ) -> bool {
         self.lps += 1;
-        if !Screen::build(&mut self.lp, s, p, tol, center, chord) {
+        if Screen::build_band(&mut self.lp, s, p, tol, center, chord, &mut self.band).is_none() {
             return false;
         }
+        if self.certified() {
+            self.certified += 1;
+            return true;
+        }
         let (mut x, mut basis) = ([0.0; MAXD], [NONE; MAXD]);
-        !self.lp.solve(&mut x, &mut basis)
+        let feasible = self.lp.solve(&mut x, &mut basis);
+        if !feasible && self.pooling {
+            self.learn();
+        }
+        !feasible
+    }
+
+    /// Clears the pool when `s` is another arrangement than the pool's.
+    fn begin(&mut self, s: &Setup) {
+        let mut same = true;
+        for j in 0..crate::setup::MAX_CABLES {
+            let k = if j < s.n {
+                (s.exit[j], s.anchor[j])
+            } else {
+                (Vector3::zeros(), Vector3::zeros())
+            };
+            if self.key[j] != k {
+                self.key[j] = k;
+                same = false;
+            }
+        }
+        if !same {
+            self.n_pool = 0;
+        }
+    }
+
+    /// Whether a certificate of the pool ([`CellBand::certifies`]) proves the cell's LP
+    /// infeasible without solving it.
+    fn certified(&mut self) -> bool {
+        if !self.pooling {
+            return false;
+        }
+        let n = self.n_pool.min(POOL);
+        self.pool[..n].iter().any(|l| self.band.certifies(l))
+    }
+
+    /// After the LP failed: the certificate of its conflict set ([`Lp::conflict`]), the
+    /// non-negative multipliers y of the 6 conflicting constraints (rows and box bounds)
+    /// with Σ y_i a_i = 0 and Σ y_i b_i < 0, as the row multipliers λ (the box's own share
+    /// is recomputed by [`CellBand::value`]); added to the pool when it verifies.
+    fn learn(&mut self) {
+        let lp = &self.lp;
+        let n = lp.n_conflict;
+        if n != 6 || self.band.n != 5 {
+            return;
+        }
+        // Aᵀ: one constraint per row (a_i in the LP's variables), and b.
+        let mut at = nalgebra::SMatrix::<f64, 6, 5>::zeros();
+        let mut b = Vector6::zeros();
+        for (i, &id) in lp.conflict[..n].iter().enumerate() {
+            let id = id as usize;
+            if id < 12 {
+                let row = &lp.rows()[id];
+                for k in 0..5 {
+                    at[(i, k)] = row.a[k];
+                }
+                b[i] = row.b;
+            } else if (LO_ID..LO_ID + 5).contains(&id) {
+                at[(i, id - LO_ID)] = -1.0;
+                b[i] = -lp.lo[id - LO_ID];
+            } else if (HI_ID..HI_ID + 5).contains(&id) {
+                at[(i, id - HI_ID)] = 1.0;
+                b[i] = lp.hi[id - HI_ID];
+            } else {
+                return;
+            }
+        }
+        let Some(mut y) = Pose::motion_from(&at.qr().q()) else {
+            return;
+        };
+        if y.dot(&b) > 0.0 {
+            y = -y;
+        }
+        let big = y.amax();
+        if y.iter().any(|&v| v < -1e-9 * big) {
+            return;
+        }
+        let mut lambda = Vector6::zeros();
+        for (i, &id) in lp.conflict[..n].iter().enumerate() {
+            let id = id as usize;
+            if id < 12 {
+                let m = y[i].max(0.0) * self.band.f[id];
+                lambda[id / 2] += if id.is_multiple_of(2) { m } else { -m };
+            }
+        }
+        if self.band.certifies(&lambda) {
+            self.pool[self.n_pool % POOL] = lambda;
+            self.n_pool += 1;
+        }
     }
 }

@@ -24,8 +24,10 @@ pub struct SolverStats {
     pub scanned: u64,
     /// Evaluations of the pose (columns, M, w′).
     pub evals: u64,
-    /// Screen LPs solved.
+    /// Screen LPs built (cells screened).
     pub lps: u64,
+    /// Of those, the cells a pooled Farkas certificate rejected without solving the LP.
+    pub certified: u64,
 }
 
 impl std::ops::AddAssign for SolverStats {
@@ -37,6 +39,7 @@ impl std::ops::AddAssign for SolverStats {
         self.scanned += o.scanned;
         self.evals += o.evals;
         self.lps += o.lps;
+        self.certified += o.certified;
     }
 }
 
@@ -51,6 +54,7 @@ impl std::ops::Sub for SolverStats {
             scanned: self.scanned - o.scanned,
             evals: self.evals - o.evals,
             lps: self.lps - o.lps,
+            certified: self.certified - o.certified,
         }
     }
 }
@@ -243,6 +247,7 @@ impl TiltSolver for FastSolver {
     fn stats(&self) -> SolverStats {
         SolverStats {
             lps: self.screen.lps,
+            certified: self.screen.certified,
             ..self.stats
         }
     }

@@ -163,6 +163,54 @@ fn the_screen_never_rejects_a_point_the_reference_finds() {
     assert!(rejected > 0 && feasible > 0, "the test exercised nothing");
 }
 
+/// The certificate pool saves LPs without changing a verdict: a screen that pools the
+/// Farkas certificates of its failed LPs (across the points of an arrangement) rejects
+/// exactly the balls and cells that a screen solving every LP rejects, over whole grids of
+/// random arrangements, and the pool does reject cells.
+#[test]
+fn pooled_certificates_reject_exactly_what_the_lp_rejects() {
+    let r = robot();
+    let mut rng = Rng::new(23);
+    let total = r.arrangements().count();
+    let (mut pooled, mut plain) = (Screen::new(), Screen::new());
+    plain.pooling = false;
+    let (mut cells, mut balls) = (0u32, 0u32);
+    for _ in 0..4 {
+        let arr = r.arrangement(rng.below(total)).unwrap();
+        let s = Setup::new(&r, &arr).unwrap();
+        for i in 0..r.workspace.grid.len() {
+            let p = r.workspace.grid.point(i);
+            let ball = pooled.rejects_ball(&s, &p, TOL);
+            assert_eq!(
+                ball,
+                plain.rejects_ball(&s, &p, TOL),
+                "ball, {} point {i}",
+                arr.id
+            );
+            balls += ball as u32;
+            if !ball {
+                let c = pooled.rejects_cells(&s, &p, TOL, 2, 400);
+                assert_eq!(
+                    c,
+                    plain.rejects_cells(&s, &p, TOL, 2, 400),
+                    "cells, {} point {i}",
+                    arr.id
+                );
+                cells += c as u32;
+            }
+        }
+    }
+    println!(
+        "{balls} balls and {cells} points' cells rejected; {} of {} cells by a pooled certificate",
+        pooled.certified, pooled.lps
+    );
+    assert_eq!(plain.certified, 0);
+    assert!(
+        balls > 0 && cells > 0 && pooled.certified > 0,
+        "the test exercised nothing"
+    );
+}
+
 #[test]
 fn fast_agrees_with_the_reference() {
     let r = robot();

@@ -59,6 +59,14 @@ pub struct Lp {
     pub nobj: usize,
     /// Feasibility tolerance on the normalised rows (absolute, in the units of `x`).
     pub eps: f64,
+    /// After [`Lp::solve`] returned `false`: the ids of the constraints (rows or box bounds)
+    /// that the recursion found in conflict, the first `n_conflict` entries — the violated
+    /// rows it descended through and the pair that met in one dimension (or the constant row
+    /// that failed). An infeasible subsystem in exact arithmetic; callers that derive a
+    /// certificate from it must verify the certificate.
+    pub conflict: [u16; MAXD + 2],
+    /// Entries of [`Lp::conflict`] used.
+    pub n_conflict: usize,
     levels: Box<[[Row; MAXROWS]; MAXD + 1]>,
 }
 
@@ -81,6 +89,8 @@ impl Lp {
             obj: [[0.0; MAXD]; MAXD + 1],
             nobj: 0,
             eps: 1e-10,
+            conflict: [NONE; MAXD + 2],
+            n_conflict: 0,
             levels: Box::new([[Row::ZERO; MAXROWS]; MAXD + 1]),
         }
     }
@@ -120,10 +130,15 @@ impl Lp {
     /// Solve. On success `x` (first `d` entries) is the lexicographic optimum and `basis`
     /// (first `d` entries) the ids of its defining constraints; `false` means infeasible.
     pub fn solve(&mut self, x: &mut [f64; MAXD], basis: &mut [u16; MAXD]) -> bool {
+        self.n_conflict = 0;
         if self.m > MAXROWS || self.d > MAXD {
             return false;
         }
-        rec(
+        let mut conflict = Conflict {
+            ids: [NONE; MAXD + 2],
+            n: 0,
+        };
+        let ok = rec(
             &mut self.levels[..],
             self.m,
             self.d,
@@ -136,7 +151,29 @@ impl Lp {
             self.eps,
             x,
             basis,
-        )
+            &mut conflict,
+        );
+        if !ok {
+            self.conflict = conflict.ids;
+            self.n_conflict = conflict.n;
+        }
+        ok
+    }
+}
+
+/// The constraints of a failed recursion (see [`Lp::conflict`]).
+struct Conflict {
+    ids: [u16; MAXD + 2],
+    n: usize,
+}
+
+impl Conflict {
+    #[inline]
+    fn push(&mut self, id: u16) {
+        if self.n < self.ids.len() {
+            self.ids[self.n] = id;
+            self.n += 1;
+        }
     }
 }
 
@@ -168,6 +205,7 @@ fn rec(
     eps: f64,
     x: &mut [f64; MAXD],
     basis: &mut [u16; MAXD],
+    conflict: &mut Conflict,
 ) -> bool {
     let (cur, rest) = match levels.split_first_mut() {
         Some(v) => v,
@@ -175,7 +213,13 @@ fn rec(
     };
     let rows = &cur[..m];
     if d == 0 {
-        return rows.iter().all(|r| r.b >= -eps);
+        return match rows.iter().find(|r| !(r.b >= -eps)) {
+            Some(r) => {
+                conflict.push(r.id);
+                false
+            }
+            None => true,
+        };
     }
     if d == 1 {
         let (mut l, mut h) = (lo[0], hi[0]);
@@ -195,11 +239,14 @@ fn rec(
                     lid = r.id;
                 }
             } else if r.b < -eps {
+                conflict.push(r.id);
                 return false;
             }
         }
         if l > h {
             if l - h > eps {
+                conflict.push(lid);
+                conflict.push(hid);
                 return false;
             }
             x[0] = 0.5 * (l + h);
@@ -252,6 +299,7 @@ fn rec(
             }
         }
         if big <= TINY {
+            conflict.push(ri.id);
             return false; // constant row 0 ≤ b < −eps
         }
         // x_k = c0 + Σ_{l≠k} q_l x_l  (q indexed in the reduced numbering)
@@ -328,8 +376,9 @@ fn rec(
         let mut x2 = [0.0; MAXD];
         let mut b2 = [NONE; MAXD];
         if !rec(
-            rest, m2, dd, &lo2, &hi2, &lid2, &hid2, &obj2, nobj, eps, &mut x2, &mut b2,
+            rest, m2, dd, &lo2, &hi2, &lid2, &hid2, &obj2, nobj, eps, &mut x2, &mut b2, conflict,
         ) {
+            conflict.push(ri.id);
             return false;
         }
         let mut xk = c0;
