@@ -426,7 +426,14 @@ impl Screen {
             return false;
         }
         let n = self.n_pool.min(POOL);
-        self.pool[..n].iter().any(|l| self.band.certifies(l))
+        // The one that held moves to the front: the next cells are likeliest to fail alike.
+        match (0..n).find(|&i| self.band.certifies(&self.pool[i])) {
+            Some(i) => {
+                self.pool.swap(0, i);
+                true
+            }
+            None => false,
+        }
     }
 
     /// After the LP failed: the certificate of its conflict set ([`Lp::conflict`]), the
