@@ -169,11 +169,11 @@ impl Screen {
         chord: f64,
     ) -> bool {
         let mut band = CellBand::default();
-        Screen::build_band(lp, s, p, tol, center, chord, &mut band).is_some()
+        Screen::build_band(lp, s, p, tol, center, chord, &mut band)
     }
 
     /// [`Screen::build`], also writing the LP's data to `band` (for
-    /// [`CellBand::certifies`]); the pose at the centre, `None` when it cannot be built.
+    /// [`CellBand::certifies`]).
     fn build_band(
         lp: &mut Lp,
         s: &Setup,
@@ -182,18 +182,20 @@ impl Screen {
         center: &Vector3<f64>,
         chord: f64,
         band: &mut CellBand,
-    ) -> Option<Pose> {
+    ) -> bool {
         if s.n_eff > MAXD || 12 > MAXROWS {
-            return None;
+            return false;
         }
-        let pose = Pose::new(s, p, center)?;
+        let Some(pose) = Pose::new(s, p, center) else {
+            return false;
+        };
         let (mut ef, mut em) = ([0.0; MAX_CABLES], [0.0; MAX_CABLES]);
         for j in 0..s.n {
             let b = s.anchor[j].norm();
             let delta = chord * b;
             let l0 = pose.len[j];
             if !(delta < l0) {
-                return None;
+                return false;
             }
             let eu = 2.0 * delta / l0;
             ef[j] = eu;
@@ -224,7 +226,7 @@ impl Screen {
             let lo = (s.lo[k] - tol) * inv_f - RELAX;
             let hi = (s.hi[k] + tol) * inv_f + RELAX;
             if !(lo <= hi) {
-                return None;
+                return false;
             }
             lp.lo[k] = lo;
             lp.hi[k] = hi;
@@ -258,7 +260,7 @@ impl Screen {
                 band.f[id] = lp.push(&a, b0 - sign * pose.w[r], id as u16);
             }
         }
-        Some(pose)
+        true
     }
 
     /// Whether the screen proves that no orientation within θ_max balances the plate at `p`
@@ -385,7 +387,7 @@ impl Screen {
         chord: f64,
     ) -> bool {
         self.lps += 1;
-        if Screen::build_band(&mut self.lp, s, p, tol, center, chord, &mut self.band).is_none() {
+        if !Screen::build_band(&mut self.lp, s, p, tol, center, chord, &mut self.band) {
             return false;
         }
         if self.certified() {

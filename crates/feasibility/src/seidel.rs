@@ -177,6 +177,9 @@ impl Conflict {
     }
 }
 
+/// The objectives of a problem without any.
+static NO_OBJECTIVE: [[f64; MAXD]; MAXD + 1] = [[0.0; MAXD]; MAXD + 1];
+
 #[inline]
 fn first_sign(obj: &[[f64; MAXD]], nobj: usize, k: usize) -> f64 {
     for o in obj.iter().take(nobj) {
@@ -360,23 +363,31 @@ fn rec(
         let mut hi2 = [0.0; MAXD];
         let mut lid2 = [NONE; MAXD];
         let mut hid2 = [NONE; MAXD];
-        let mut obj2 = [[0.0; MAXD]; MAXD + 1];
         for l in 0..dd {
             lo2[l] = lo[map[l]];
             hi2[l] = hi[map[l]];
             lid2[l] = lo_id[map[l]];
             hid2[l] = hi_id[map[l]];
         }
-        for o in 0..nobj {
-            let ck = obj[o][k];
-            for l in 0..dd {
-                obj2[o][l] = obj[o][map[l]] + ck * q[l];
+        // The objectives one level down; a feasibility problem (no objective) has none to
+        // project, and skips zeroing the array at every level.
+        let mut obj_store;
+        let obj2: &[[f64; MAXD]; MAXD + 1] = if nobj == 0 {
+            &NO_OBJECTIVE
+        } else {
+            obj_store = [[0.0; MAXD]; MAXD + 1];
+            for o in 0..nobj {
+                let ck = obj[o][k];
+                for l in 0..dd {
+                    obj_store[o][l] = obj[o][map[l]] + ck * q[l];
+                }
             }
-        }
+            &obj_store
+        };
         let mut x2 = [0.0; MAXD];
         let mut b2 = [NONE; MAXD];
         if !rec(
-            rest, m2, dd, &lo2, &hi2, &lid2, &hid2, &obj2, nobj, eps, &mut x2, &mut b2, conflict,
+            rest, m2, dd, &lo2, &hi2, &lid2, &hid2, obj2, nobj, eps, &mut x2, &mut b2, conflict,
         ) {
             conflict.push(ri.id);
             return false;
@@ -447,5 +458,60 @@ mod tests {
         let mut ids: Vec<u16> = b[..3].to_vec();
         ids.sort();
         assert_eq!(ids, vec![0, 1, 2]);
+    }
+
+    /// The conflict set of an infeasible LP is an infeasible subsystem: the LP of those rows
+    /// alone (with the same box) is infeasible too, on random 2- to 5-dimensional LPs.
+    #[test]
+    fn the_conflict_set_is_infeasible_alone() {
+        let mut rng = cablespace_model::rng::SplitMix64::new(5);
+        let (mut infeasible, mut checked) = (0, 0);
+        for case in 0..4000 {
+            let d = 2 + case % 4;
+            let mut lp = Lp::new();
+            lp.d = d;
+            for k in 0..d {
+                lp.lo[k] = rng.range(-1.0, 0.0);
+                lp.hi[k] = rng.range(0.0, 1.0);
+                lp.lo_id[k] = 100 + k as u16;
+                lp.hi_id[k] = 200 + k as u16;
+            }
+            let m = 4 + rng.below(10);
+            let mut rows = Vec::new();
+            for id in 0..m {
+                let a: Vec<f64> = (0..MAXD).map(|_| rng.range(-1.0, 1.0)).collect();
+                let b = rng.range(-0.8, 0.3);
+                lp.push(&a, b, id as u16);
+                rows.push((a, b));
+            }
+            let (mut x, mut basis) = ([0.0; MAXD], [NONE; MAXD]);
+            if lp.solve(&mut x, &mut basis) {
+                continue;
+            }
+            infeasible += 1;
+            assert!(
+                lp.n_conflict >= 1 && lp.n_conflict <= d + 1,
+                "case {case}: {}",
+                lp.n_conflict
+            );
+            let ids = &lp.conflict[..lp.n_conflict];
+            let mut sub = Lp::new();
+            sub.d = d;
+            sub.lo = lp.lo;
+            sub.hi = lp.hi;
+            for &id in ids.iter().filter(|&&id| (id as usize) < m) {
+                let (a, b) = &rows[id as usize];
+                sub.push(a, *b, id);
+            }
+            assert!(
+                !sub.solve(&mut x, &mut basis),
+                "case {case}: {ids:?} alone is feasible"
+            );
+            checked += 1;
+        }
+        assert!(
+            infeasible > 500 && checked == infeasible,
+            "{infeasible} {checked}"
+        );
     }
 }
