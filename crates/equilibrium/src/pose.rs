@@ -216,7 +216,9 @@ impl Pose {
         t.iter().all(|x| x.is_finite()).then_some((t, res))
     }
 
-    /// The unit null vector of Mᵀ from the Q of M's QR factorisation.
+    /// The unit vector orthogonal to the 5 columns of `q` (orthonormal): from the Q of M's QR
+    /// factorisation, the null vector of Mᵀ; the screen uses it for the multipliers of 6
+    /// constraints in 5 variables.
     pub fn motion_from(q: &SMatrix<f64, 6, 5>) -> Option<Vector6<f64>> {
         // ν νᵀ = I − Q Qᵀ: take the column of that projector with the largest diagonal.
         let mut best = (0usize, -1.0f64);

@@ -58,7 +58,7 @@ pub struct Screen {
     key: [(Vector3<f64>, Vector3<f64>); crate::setup::MAX_CABLES],
 }
 
-/// Certificates kept per point.
+/// Certificates kept per arrangement.
 const POOL: usize = 16;
 /// Ids of the screen LP's box bounds (its rows are 0..12).
 const LO_ID: usize = 16;
@@ -159,22 +159,9 @@ impl Screen {
     /// |R b − R_c b| ≤ `chord`·|b| for every b, R_c = exp(\[center\]×) R0: variables t̄/F (box = the tension bounds widened
     /// by `tol` and [`RELAX`]), rows ±(M0 t̄ + w0′) − E|t̄| ≤ e0 (widened by [`RELAX`]).
     /// `false` when it cannot be built (a cable shorter than the anchor displacement, or
-    /// more than [`MAXD`] effective cables): then nothing is proved.
+    /// more than [`MAXD`] effective cables): then nothing is proved. The LP's data also go to
+    /// `band`, for [`CellBand::certifies`].
     pub fn build(
-        lp: &mut Lp,
-        s: &Setup,
-        p: &Vector3<f64>,
-        tol: f64,
-        center: &Vector3<f64>,
-        chord: f64,
-    ) -> bool {
-        let mut band = CellBand::default();
-        Screen::build_band(lp, s, p, tol, center, chord, &mut band)
-    }
-
-    /// [`Screen::build`], also writing the LP's data to `band` (for
-    /// [`CellBand::certifies`]).
-    fn build_band(
         lp: &mut Lp,
         s: &Setup,
         p: &Vector3<f64>,
@@ -273,14 +260,10 @@ impl Screen {
     /// ‖exp(\[φ\]×) − exp(\[φ_c\]×)‖ ≤ |φ − φ_c| (skew generators), so every anchor moves by at
     /// most ρ|b|. The point is rejected when every cube is.
     pub fn rejects(&mut self, s: &Setup, p: &Vector3<f64>, tol: f64) -> bool {
-        self.tested += 1;
-        self.begin(s);
-        let theta = s.tilt_max * (1.0 + 1e-9);
-        let whole = 2.0 * (theta / 2.0).min(std::f64::consts::FRAC_PI_2).sin();
-        if self.rejects_cell(s, p, tol, &Vector3::zeros(), whole) {
-            self.rejected += 1;
+        if self.rejects_ball(s, p, tol) {
             return true;
         }
+        let theta = s.tilt_max * (1.0 + 1e-9);
         let side = 2.0 * theta / 3.0;
         let rho = side * 3f64.sqrt() / 2.0 * (1.0 + 1e-9);
         // The centre cube first: the likeliest to hold an equilibrium.
@@ -387,7 +370,7 @@ impl Screen {
         chord: f64,
     ) -> bool {
         self.lps += 1;
-        if !Screen::build_band(&mut self.lp, s, p, tol, center, chord, &mut self.band) {
+        if !Screen::build(&mut self.lp, s, p, tol, center, chord, &mut self.band) {
             return false;
         }
         if self.certified() {
