@@ -404,3 +404,100 @@ fn workspace_tensions_are_verified_distributions() {
     let o = cablespace(&["workspace", "0", "--mode", "equilibrium", "--tensions"]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
 }
+
+/// The built-in robot with a ninth exit and three singles: n_eff = 6 (docs/model.md §9, the
+/// region of orientations).
+fn six_cable_config(dir: &std::path::Path) -> String {
+    let text = include_str!("../crates/model/ls2n-psw.toml");
+    let text = format!(
+        "{}\n[[exit]]\nname = \"A9\"\nposition = [0.0, 1.75, 3.9]\n",
+        text.replace("singles = 2 ", "singles = 3 ")
+    );
+    let path = dir.join("nine.toml");
+    std::fs::write(&path, text).unwrap();
+    path.to_str().unwrap().to_string()
+}
+
+#[test]
+fn six_effective_cables_workspace_and_search() {
+    let dir = tempfile::tempdir().unwrap();
+    let config = six_cable_config(dir.path());
+    let o = cablespace(&[
+        "workspace",
+        "12345678",
+        "--config",
+        &config,
+        "--mode",
+        "equilibrium",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8(o.stdout).unwrap();
+    let mut lines = text.lines();
+    assert!(lines.next().unwrap().ends_with(",ten_S2,ten_S3,curvature"));
+    let (mut level, mut tilted) = (0, 0);
+    for l in lines {
+        assert!(!l.contains("NaN") && !l.contains("nan"), "{l}");
+        let f: Vec<&str> = l.split(',').collect();
+        assert_eq!(f.len(), 19, "{l}");
+        if f[3] == "1" {
+            // Rank 6: no free motion, the curvature is infinite (stable).
+            assert_eq!(f[18], "inf", "{l}");
+            let tilt: f64 = f[5].parse().unwrap();
+            if tilt == 0.0 { level += 1 } else { tilted += 1 }
+        }
+    }
+    assert!(level > 0 && tilted > 0, "level {level}, tilted {tilted}");
+    // The search: the same files for any thread count and with or without the mirror.
+    let run = |out: &std::path::Path, extra: &[&str]| {
+        let mut args = vec![
+            "search",
+            "--quiet",
+            "--config",
+            &config,
+            "--out",
+            out.to_str().unwrap(),
+            "--mode",
+            "equilibrium",
+            "--divisions",
+            "1",
+            "--shard",
+            "0/4000",
+        ];
+        args.extend_from_slice(SMALL);
+        args.extend_from_slice(extra);
+        let o = cablespace(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        read(out.join("ranking.csv"))
+    };
+    let (d1, d2, d3) = (
+        dir.path().join("1"),
+        dir.path().join("2"),
+        dir.path().join("3"),
+    );
+    let r1 = run(&d1, &["--threads", "1"]);
+    assert!(
+        r1 == run(&d2, &["--threads", "2"]),
+        "1 and 2 threads differ"
+    );
+    // A shard of the reduced search holds whole orbits (the mirror images of its
+    // representatives too): every row of the same shard without the reduction is in it.
+    let all = run(&d3, &["--no-symmetry"]);
+    let rows = |r: &str| -> std::collections::BTreeSet<String> {
+        r.lines()
+            .skip(1)
+            .map(|l| l.split_once(',').unwrap().1.to_string())
+            .collect()
+    };
+    let (with, without) = (rows(&r1), rows(&all));
+    assert!(with.len() > without.len() && !without.is_empty());
+    if let Some(l) = without.difference(&with).next() {
+        panic!("without the mirror: {l}, not in the reduced run");
+    }
+    let summary: serde_json::Value = serde_json::from_str(&read(d1.join("summary.json"))).unwrap();
+    assert_eq!(
+        summary["symmetry"]["order"], 2,
+        "the ninth exit is on the mirror plane"
+    );
+    let best: Vec<&str> = r1.lines().nth(1).unwrap().split(',').collect();
+    assert!(best[4].parse::<u32>().unwrap() > 0, "{r1}");
+}

@@ -344,6 +344,14 @@ fn the_tilt_solver_answers_a_mapped_problem_with_the_mapped_answer() {
     use nalgebra::Vector3;
     let builtin = Robot::preset("ls2n-psw").unwrap();
     let hex = Robot::from_toml(&read(d3())).unwrap();
+    let nine = Robot::from_toml_with(
+        &format!(
+            "{}\n[[exit]]\nname = \"A9\"\nposition = [0.0, 1.75, 3.9]\n",
+            cablespace::model::preset_text("ls2n-psw").unwrap()
+        ),
+        &["cables.singles=3".parse().unwrap()],
+    )
+    .unwrap();
     let cases = [
         (
             builtin,
@@ -356,9 +364,16 @@ fn the_tilt_solver_answers_a_mapped_problem_with_the_mapped_answer() {
             6usize,
         ),
         (hex.clone(), hex.workspace.grid.clone(), 3),
+        // A ninth exit on the mirror plane and three singles: n_eff = 6, the region solver.
+        (
+            nine.clone(),
+            Grid::new(nine.workspace.grid.min, nine.workspace.grid.max, [4, 4, 4]).unwrap(),
+            6,
+        ),
     ];
     let mut compared = (0usize, 0usize);
     for (robot, grid, n_ids) in cases {
+        let feasible_before = compared.1;
         let sym = Symmetry::detect(&robot, Mode::Equilibrium, &grid);
         assert!(sym.order() > 1, "{}", robot.name);
         let eval = Evaluator::new(&robot, Mode::Equilibrium, &grid, DEFAULT_TOL);
@@ -396,6 +411,11 @@ fn the_tilt_solver_answers_a_mapped_problem_with_the_mapped_answer() {
                 }
             }
         }
+        assert!(
+            compared.1 > feasible_before,
+            "{}: no feasible point compared",
+            robot.name
+        );
     }
     assert!(
         compared.1 >= 5,

@@ -103,8 +103,10 @@ pub struct EvalArgs {
     /// Statics to satisfy: `platform` (W_TP t + w_g = 0, the loops' strands act as plain
     /// cables), `hybrid` (plate equilibrium and |W_SW t + m_e|_k ≤ μ: the wrist holds at
     /// most μ by friction) or `equilibrium` (frictionless wrist: each loop circulates, the
-    /// plate hangs on 5 effective cables and tilts until it balances; a point counts when
-    /// some stable equilibrium with tensions in bounds has a tilt ≤ workspace.tilt_max_deg).
+    /// plate hangs on 3 + cables.singles effective cables — 5 for the built-in robot — and
+    /// tilts until it balances; a point counts when some stable equilibrium with tensions in
+    /// bounds has a tilt ≤ workspace.tilt_max_deg; with 6 to 8 effective cables the tilt is
+    /// 0 where the level plate balances, else the least tilt of the region that does).
     /// Default: the config's workspace.mode.
     #[arg(long, value_name = "MODE", value_parser = settings::parse_mode)]
     pub mode: Option<Mode>,

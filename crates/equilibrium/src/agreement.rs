@@ -43,6 +43,42 @@ pub struct Agreement {
 }
 
 impl Agreement {
+    /// Counts one case: `fast` and `reference`, the two answers at one point of `s`.
+    pub fn record(
+        &mut self,
+        s: &Setup,
+        fast: Option<Equilibrium>,
+        reference: Option<Equilibrium>,
+        tol: f64,
+    ) {
+        match (fast, reference) {
+            (None, None) => self.agree += 1,
+            (Some(f), Some(r)) => {
+                self.feasible += 1;
+                let d = f.tilt.to_degrees() - r.tilt.to_degrees();
+                if d.abs() <= TILT_BAND_DEG {
+                    self.agree += 1;
+                } else if on_edge(s, &f, tol) || on_edge(s, &r, tol) {
+                    self.boundary += 1;
+                } else if d < 0.0 {
+                    self.fast_lower += 1;
+                } else {
+                    self.disagree += 1;
+                }
+            }
+            (Some(e), None) | (None, Some(e)) => {
+                if on_edge(s, &e, tol) {
+                    self.boundary += 1;
+                } else if fast.is_some() {
+                    // The fast solver's equilibrium is verified: the reference missed it.
+                    self.fast_lower += 1;
+                } else {
+                    self.disagree += 1;
+                }
+            }
+        }
+    }
+
     /// Whether the run passed: no disagreement and no error.
     pub fn passed(&self) -> bool {
         self.disagree == 0 && self.errors == 0
@@ -95,32 +131,7 @@ pub fn agreement(
                 continue;
             }
         };
-        match (f, r) {
-            (None, None) => a.agree += 1,
-            (Some(f), Some(r)) => {
-                a.feasible += 1;
-                let d = f.tilt.to_degrees() - r.tilt.to_degrees();
-                if d.abs() <= TILT_BAND_DEG {
-                    a.agree += 1;
-                } else if on_edge(s, &f, tol) || on_edge(s, &r, tol) {
-                    a.boundary += 1;
-                } else if d < 0.0 {
-                    a.fast_lower += 1;
-                } else {
-                    a.disagree += 1;
-                }
-            }
-            (Some(e), None) | (None, Some(e)) => {
-                if on_edge(s, &e, tol) {
-                    a.boundary += 1;
-                } else if f.is_some() {
-                    // The fast solver's equilibrium is verified: the reference missed it.
-                    a.fast_lower += 1;
-                } else {
-                    a.disagree += 1;
-                }
-            }
-        }
+        a.record(s, f, r, tol);
     }
     Ok(a)
 }

@@ -8,6 +8,7 @@
 //! - [`pose`]: the plate at (p, φ) — effective columns M, wrench w′, g = det[M | w′], the
 //!   effective tensions and the free motion;
 //! - [`verify`]: an equilibrium checked (residual, bounds, stability curvature);
+//! - [`region`]: n_eff ≥ 6, where the plate balances on a region of orientations;
 //! - [`screen`]: the sound linear screen that rejects positions without any admissible
 //!   orientation within θ_max;
 //! - [`scan`]: the global scan of the tilt ball along rays (the reference, and the fast
@@ -21,6 +22,7 @@
 
 pub mod agreement;
 pub mod pose;
+pub mod region;
 pub mod scan;
 pub mod screen;
 pub mod setup;

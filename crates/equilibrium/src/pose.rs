@@ -18,6 +18,10 @@ pub type Balance = (Vector5<f64>, f64);
 /// 6×5 effective columns (n_eff = 5).
 pub type Matrix6x5 = SMatrix<f64, 6, 5>;
 
+/// Largest number of effective cables handled (the screen's and the region LP's dimension
+/// limit, the feasibility crate's Seidel `MAXD`).
+pub const MAX_EFF: usize = cablespace_feasibility::seidel::MAXD;
+
 /// R = exp(\[φ\]×) (Rodrigues), exact for every angle.
 pub fn exp_so3(phi: &Vector3<f64>) -> Matrix3<f64> {
     let t2 = phi.norm_squared();
@@ -80,8 +84,10 @@ pub struct Pose {
     pub len: [f64; MAX_CABLES],
     /// R c.
     pub rc: Vector3<f64>,
-    /// M, scaled: rows 4–6 divided by L.
+    /// M, scaled: rows 4–6 divided by L (its first 5 columns; see [`Pose::column`]).
     pub m: Matrix6x5,
+    /// The effective columns beyond the fifth (n_eff ≥ 6, docs/model.md §9), scaled alike.
+    pub extra: [Vector6<f64>; MAX_EFF - 5],
     /// w′ = w_g + Σ_i (d_i/2)(c_ia − c_ib), scaled: divided by F, rows 4–6 also by L.
     pub w: Vector6<f64>,
 }
@@ -107,6 +113,7 @@ impl Pose {
             len: [0.0; MAX_CABLES],
             rc: rot * s.com,
             m: Matrix6x5::zeros(),
+            extra: [Vector6::zeros(); MAX_EFF - 5],
             w: Vector6::zeros(),
         };
         let inv_l = 1.0 / s.length;
@@ -134,10 +141,25 @@ impl Pose {
             w += (a - b) * (s.diff[i] / 2.0 * inv_f);
         }
         for k in s.n_loops..s.n_eff {
-            pose.m.set_column(k, &col[2 * s.n_loops + (k - s.n_loops)]);
+            let c = &col[2 * s.n_loops + (k - s.n_loops)];
+            if k < 5 {
+                pose.m.set_column(k, c);
+            } else {
+                pose.extra[k - 5] = *c;
+            }
         }
         pose.w = w;
         Some(pose)
+    }
+
+    /// Effective column `k` of M (scaled), any k < n_eff.
+    #[inline]
+    pub fn column(&self, k: usize) -> Vector6<f64> {
+        if k < 5 {
+            self.m.column(k).into_owned()
+        } else {
+            self.extra[k - 5]
+        }
     }
 
     /// The effective lengths L_k (m): ℓ_a + ℓ_b for a loop, ℓ for a single.

@@ -65,6 +65,25 @@ pub fn fibonacci_sphere(k: usize) -> Vec<Vector3<f64>> {
         .collect()
 }
 
+/// What the scan needs of a position: the first admissible equilibrium along a ray, and
+/// the one at φ = 0. [`Rays`] (n_eff = 5: roots of det[M | w′]) and
+/// [`crate::region::RegionRays`] (n_eff ≥ 6: the boundary of the admissible region).
+pub(crate) trait RayScan {
+    /// The first admissible equilibrium on ray `n` with tilt in (0, r_max]; the samples
+    /// beyond `limit` need not be taken.
+    fn first(
+        &mut self,
+        n: &Vector3<f64>,
+        r_max: f64,
+        limit: f64,
+        steps: usize,
+    ) -> Option<Equilibrium>;
+    /// The admissible equilibrium at φ = 0, if there is one.
+    fn origin(&mut self) -> Option<Equilibrium>;
+    /// The vertical, on which the refinement builds its tangent frames.
+    fn up(&self) -> Vector3<f64>;
+}
+
 /// The equilibrium function along rays from one position.
 pub(crate) struct Rays<'a> {
     pub s: &'a Setup,
@@ -130,13 +149,15 @@ impl<'a> Rays<'a> {
         }
         c
     }
+}
 
+impl RayScan for Rays<'_> {
     /// The first admissible equilibrium on ray `n` with tilt in (0, r_max], sampling g at
     /// `steps` equal steps: each sign change is solved for its root, and each sample where
     /// |g| is at rounding level ([`G_NOISE`]) is examined as it is. The samples beyond
     /// `limit` are not taken (an equilibrium found there may be returned): the answer,
     /// when below `limit`, does not depend on it.
-    pub fn first(
+    fn first(
         &mut self,
         n: &Vector3<f64>,
         r_max: f64,
@@ -168,20 +189,24 @@ impl<'a> Rays<'a> {
     }
 
     /// The equilibrium at φ = 0, if g vanishes there (to rounding) and it is admissible.
-    pub fn origin(&mut self) -> Option<Equilibrium> {
+    fn origin(&mut self) -> Option<Equilibrium> {
         if self.g0.abs() < G_NOISE {
             self.admissible_at(&Vector3::zeros())
         } else {
             None
         }
     }
+
+    fn up(&self) -> Vector3<f64> {
+        self.s.up
+    }
 }
 
 /// The least admissible tilt found by scanning with `params` (over `dirs`, the
 /// [`fibonacci_sphere`] of `params.directions`) up to `r_max`, refined around the best
 /// rays. `None` when no ray meets an admissible equilibrium.
-pub(crate) fn scan(
-    rays: &mut Rays<'_>,
+pub(crate) fn scan<R: RayScan>(
+    rays: &mut R,
     dirs: &[Vector3<f64>],
     params: &ScanParams,
     r_max: f64,
@@ -223,8 +248,8 @@ pub(crate) fn scan(
 /// a tangent frame built on the vertical, which every symmetry of the robot maps to the
 /// frame at the mapped direction (up to signs), and the best of the four is taken: a
 /// mirrored problem is refined as the mirror image of the original.
-fn refine(
-    rays: &mut Rays<'_>,
+pub(crate) fn refine<R: RayScan>(
+    rays: &mut R,
     n0: Vector3<f64>,
     e0: Equilibrium,
     spacing: f64,
@@ -232,7 +257,7 @@ fn refine(
 ) -> Equilibrium {
     let (mut n, mut e) = (n0, e0);
     let mut step = spacing;
-    let up = rays.s.up;
+    let up = rays.up();
     while step > 1e-7 {
         let c = n.cross(&up);
         let t1 = if c.norm() > 1e-6 {

@@ -20,7 +20,7 @@
 //! and it only rejects what the LP rejects, so the pool changes no verdict (tested against
 //! a screen that solves every LP).
 
-use crate::pose::{Matrix6x5, Pose};
+use crate::pose::Pose;
 use crate::setup::Setup;
 use cablespace_feasibility::MAX_CABLES;
 use cablespace_feasibility::seidel::{Lp, MAXD, MAXROWS, NONE};
@@ -70,7 +70,8 @@ const HI_ID: usize = 24;
 #[derive(Debug, Clone, Copy, Default)]
 pub struct CellBand {
     n: usize,
-    m: Matrix6x5,
+    /// The effective columns M (scaled), the first `n`.
+    m: [Vector6<f64>; MAXD],
     w: Vector6<f64>,
     lo: [f64; MAXD],
     hi: [f64; MAXD],
@@ -89,8 +90,9 @@ impl CellBand {
         let (mut h, mut size) = (0.0, 0.0);
         for k in 0..self.n {
             let mut c = 0.0;
+            let col = &self.m[k];
             for r in 0..6 {
-                c += lambda[r] * self.m[(r, k)] - lambda[r].abs() * self.e[r / 3][k];
+                c += lambda[r] * col[r] - lambda[r].abs() * self.e[r / 3][k];
             }
             let v = (c * self.lo[k]).min(c * self.hi[k]);
             h += v;
@@ -229,7 +231,9 @@ impl Screen {
         let e0 = [e0f * inv_f, e0m * inv_fl];
         band.n = s.n_eff;
         band.eps = lp.eps;
-        band.m = pose.m;
+        for k in 0..s.n_eff {
+            band.m[k] = pose.column(k);
+        }
         band.w = pose.w;
         band.lo = lp.lo;
         band.hi = lp.hi;
@@ -241,7 +245,7 @@ impl Screen {
             band.b0[r] = b0;
             for sign in [1.0, -1.0] {
                 for k in 0..s.n_eff {
-                    a[k] = sign * pose.m[(r, k)] - e[k];
+                    a[k] = sign * band.m[k][r] - e[k];
                 }
                 let id = 2 * r + (sign < 0.0) as usize;
                 band.f[id] = lp.push(&a, b0 - sign * pose.w[r], id as u16);
@@ -361,7 +365,9 @@ impl Screen {
         true
     }
 
-    fn rejects_cell(
+    /// Whether the cell of orientations within `chord` of `center` (as in [`Screen::build`])
+    /// holds no balanced orientation with tensions in bounds.
+    pub(crate) fn rejects_cell(
         &mut self,
         s: &Setup,
         p: &Vector3<f64>,
@@ -422,44 +428,44 @@ impl Screen {
     }
 
     /// After the LP failed: the certificate of its conflict set ([`Lp::conflict`]), the
-    /// non-negative multipliers y of the 6 conflicting constraints (rows and box bounds)
+    /// non-negative multipliers y of the d + 1 conflicting constraints (rows and box bounds)
     /// with Σ y_i a_i = 0 and Σ y_i b_i < 0, as the row multipliers λ (the box's own share
     /// is recomputed by [`CellBand::value`]); added to the pool when it verifies.
     fn learn(&mut self) {
         let lp = &self.lp;
-        let n = lp.n_conflict;
-        if n != 6 || self.band.n != 5 {
+        let (n, d) = (lp.n_conflict, self.band.n);
+        if n != d + 1 {
             return;
         }
-        // Aᵀ: one constraint per row (a_i in the LP's variables), and b.
-        let mut at = nalgebra::SMatrix::<f64, 6, 5>::zeros();
-        let mut b = Vector6::zeros();
+        // The constraints a_i·t̄ ≤ b_i of the conflict set (a_i in the LP's variables).
+        let mut a = [[0.0; MAXD]; MAXD + 2];
+        let mut b = [0.0; MAXD + 2];
         for (i, &id) in lp.conflict[..n].iter().enumerate() {
             let id = id as usize;
             if id < 12 {
                 let row = &lp.rows()[id];
-                for k in 0..5 {
-                    at[(i, k)] = row.a[k];
-                }
+                a[i][..d].copy_from_slice(&row.a[..d]);
                 b[i] = row.b;
-            } else if (LO_ID..LO_ID + 5).contains(&id) {
-                at[(i, id - LO_ID)] = -1.0;
+            } else if (LO_ID..LO_ID + d).contains(&id) {
+                a[i][id - LO_ID] = -1.0;
                 b[i] = -lp.lo[id - LO_ID];
-            } else if (HI_ID..HI_ID + 5).contains(&id) {
-                at[(i, id - HI_ID)] = 1.0;
+            } else if (HI_ID..HI_ID + d).contains(&id) {
+                a[i][id - HI_ID] = 1.0;
                 b[i] = lp.hi[id - HI_ID];
             } else {
                 return;
             }
         }
-        let Some(mut y) = Pose::motion_from(&at.qr().q()) else {
+        let Some(mut y) = null_combination(&a, n, d) else {
             return;
         };
-        if y.dot(&b) > 0.0 {
-            y = -y;
+        if (0..n).map(|i| y[i] * b[i]).sum::<f64>() > 0.0 {
+            for v in &mut y[..n] {
+                *v = -*v;
+            }
         }
-        let big = y.amax();
-        if y.iter().any(|&v| v < -1e-9 * big) {
+        let big = y[..n].iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        if y[..n].iter().any(|&v| v < -1e-9 * big) {
             return;
         }
         let mut lambda = Vector6::zeros();
@@ -475,4 +481,37 @@ impl Screen {
             self.n_pool += 1;
         }
     }
+}
+
+/// A unit vector y with Σ_i y_i a_i = 0 over the `n` = d + 1 constraints `a` in `d`
+/// variables (the null vector of Aᵀ), when A has rank d. d = 5, the built-in robot's
+/// screen, on fixed-size matrices; other dimensions on a small heap matrix (only after an
+/// LP failed, which costs far more).
+fn null_combination(a: &[[f64; MAXD]; MAXD + 2], n: usize, d: usize) -> Option<[f64; MAXD + 2]> {
+    let mut y = [0.0; MAXD + 2];
+    if d == 5 {
+        let at = nalgebra::SMatrix::<f64, 6, 5>::from_fn(|i, k| a[i][k]);
+        let v = Pose::motion_from(&at.qr().q())?;
+        y[..6].copy_from_slice(v.as_slice());
+        return Some(y);
+    }
+    let q = nalgebra::DMatrix::from_fn(n, d, |i, k| a[i][k]).qr().q();
+    // y yᵀ = I − Q Qᵀ: the column of that projector with the largest diagonal.
+    let (k, diag) = (0..n)
+        .map(|k| (k, 1.0 - q.row(k).norm_squared()))
+        .fold((0, -1.0), |m, x| if x.1 > m.1 { x } else { m });
+    if !(diag > 1e-12) {
+        return None;
+    }
+    let mut e = nalgebra::DVector::zeros(n);
+    e[k] = 1.0;
+    let v = &e - &q * (q.transpose() * &e);
+    let norm = v.norm();
+    if !(norm > 0.0) {
+        return None;
+    }
+    for i in 0..n {
+        y[i] = v[i] / norm;
+    }
+    Some(y)
 }

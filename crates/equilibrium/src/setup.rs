@@ -3,6 +3,7 @@
 //! non-dimensional problem.
 
 use crate::EquilibriumError;
+use crate::pose::MAX_EFF;
 use cablespace_model::{Arrangement, Robot};
 use nalgebra::{Matrix3, Vector3};
 
@@ -55,27 +56,26 @@ pub struct Setup {
 }
 
 impl Setup {
-    /// The setup of arrangement `arr` of `robot`. Equilibrium mode needs n_eff = 5 (two
-    /// single cables with the three loops): with fewer effective cables the plate balances
-    /// only on curves or isolated orientations, with more on a region of orientations;
-    /// neither is searched (an error naming `cables.singles`).
+    /// The setup of arrangement `arr` of `robot`. Equilibrium mode needs 5 ≤ n_eff ≤
+    /// [`MAX_EFF`]: with 5 effective cables the plate balances on a surface of orientations,
+    /// with more on a region ([`crate::region`]); with fewer it balances only on curves or
+    /// isolated orientations, which are not searched (an error naming `cables.singles`).
     pub fn new(robot: &Robot, arr: &Arrangement) -> Result<Setup, EquilibriumError> {
         let n = robot.cable_count();
         let n_loops = robot.loops.len();
         let n_eff = n_loops + robot.singles;
         if n_eff < 5 {
             return Err(EquilibriumError::Unsupported(format!(
-                "equilibrium mode needs at least 5 effective cables (3 loops + ≥ 2 singles); \
-                 this robot has {n_eff} (`cables.singles` = {})",
+                "equilibrium mode needs at least 5 effective cables (the loops + `cables.singles`); \
+                 this robot has {n_eff} ({n_loops} loops, `cables.singles` = {}): with fewer the \
+                 plate balances only on curves or isolated orientations, which are not searched",
                 robot.singles
             )));
         }
-        if n > MAX_CABLES || n_eff > 5 {
+        if n > MAX_CABLES || n_eff > MAX_EFF {
             return Err(EquilibriumError::Unsupported(format!(
-                "equilibrium mode supports exactly 5 effective cables (3 loops + 2 singles: the \
-                 plate balances on a surface of orientations); this robot has {n_eff} \
-                 (`cables.singles` = {}); with more, the admissible orientations form a region, \
-                 which is not searched yet",
+                "equilibrium mode supports at most {MAX_EFF} effective cables (the loops + \
+                 `cables.singles`); this robot has {n_eff} ({n_loops} loops, `cables.singles` = {})",
                 robot.singles
             )));
         }

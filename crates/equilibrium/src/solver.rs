@@ -1,12 +1,17 @@
 //! The two solvers of θ*(p) (docs/model.md §9) behind one trait, and their registry.
 
 use crate::EquilibriumError;
-use crate::scan::{COARSE_SCAN, REFERENCE_SCAN, Rays, ScanParams, scan, symmetric_directions};
+use crate::region::{self, Cube, Outcome, RegionRays};
+use crate::scan::{
+    COARSE_SCAN, REFERENCE_SCAN, RayScan, Rays, ScanParams, refine, scan, symmetric_directions,
+};
 use crate::screen::Screen;
 use crate::setup::Setup;
 use crate::sqp::{self, Local};
 use crate::verify::Equilibrium;
+use cablespace_feasibility::seidel::Lp;
 use nalgebra::{Matrix3, Vector3};
+use std::collections::BinaryHeap;
 use std::sync::Arc;
 
 /// Counters of a solver.
@@ -85,6 +90,7 @@ pub struct ReferenceSolver {
     dirs: Directions,
     params: ScanParams,
     stats: SolverStats,
+    lp: Lp,
 }
 
 /// The scan directions of a solver, for the symmetry maps of the setups it last solved
@@ -129,6 +135,7 @@ impl ReferenceSolver {
             dirs: Directions::new(params.directions),
             params,
             stats: SolverStats::default(),
+            lp: Lp::new(),
         }
     }
 }
@@ -152,6 +159,20 @@ impl TiltSolver for ReferenceSolver {
     ) -> Result<Option<Equilibrium>, EquilibriumError> {
         self.stats.points += 1;
         self.stats.scanned += 1;
+        if s.n_eff >= 6 {
+            // The region (docs/model.md §9): the same scan, admissibility along each ray.
+            let dirs = self.dirs.of(s);
+            let mut rays = RegionRays {
+                s,
+                p: *p,
+                tol,
+                lp: &mut self.lp,
+                evals: 0,
+            };
+            let found = scan(&mut rays, dirs, &self.params, s.tilt_max);
+            self.stats.evals += rays.evals;
+            return Ok(found.filter(|e| e.counts(s, tol)));
+        }
         let mut rays = Rays::new(s, p, tol);
         let found = scan(&mut rays, self.dirs.of(s), &self.params, s.tilt_max);
         let mut evals = rays.evals;
@@ -173,6 +194,8 @@ pub struct FastSolver {
     screen: Screen,
     dirs: Directions,
     stats: SolverStats,
+    lp: Lp,
+    heap: BinaryHeap<Cube>,
 }
 
 /// Splits of the branch and bound over the tilt ball (cells of side 2θ_max/3/2^depth).
@@ -187,6 +210,8 @@ impl FastSolver {
             screen: Screen::new(),
             dirs: Directions::new(COARSE_SCAN.directions),
             stats: SolverStats::default(),
+            lp: Lp::new(),
+            heap: BinaryHeap::new(),
         }
     }
 }
@@ -211,6 +236,9 @@ impl TiltSolver for FastSolver {
         self.stats.points += 1;
         if !s.bounds_possible() {
             return Ok(None);
+        }
+        if s.n_eff >= 6 {
+            return Ok(self.solve_region(s, p, tol));
         }
         if self.screen.rejects_ball(s, p, tol) {
             self.stats.screened += 1;
@@ -251,6 +279,66 @@ impl TiltSolver for FastSolver {
             ..self.stats
         }
     }
+}
+
+impl FastSolver {
+    /// n_eff ≥ 6 (docs/model.md §9): θ* = 0 when R0 is admissible; else the sound screen of
+    /// the ball, the best-first branch and bound ([`region::least_tilt`]) and the ray
+    /// refinement of what it finds; the coarse scan only when the branch and bound proves
+    /// nothing.
+    fn solve_region(&mut self, s: &Setup, p: &Vector3<f64>, tol: f64) -> Option<Equilibrium> {
+        let mut rays = RegionRays {
+            s,
+            p: *p,
+            tol,
+            lp: &mut self.lp,
+            evals: 0,
+        };
+        let zero = Vector3::zeros();
+        if let Some(e) = rays.admissible_at(&zero) {
+            self.stats.local += 1;
+            self.stats.evals += rays.evals;
+            return Some(e);
+        }
+        if self.screen.rejects_ball(s, p, tol) {
+            self.stats.screened += 1;
+            self.stats.evals += rays.evals;
+            return None;
+        }
+        let answer = match region::least_tilt(&mut self.screen, &mut rays, &mut self.heap) {
+            Outcome::Found(e) => Some(refine_region(&mut rays, e)),
+            Outcome::Proved => {
+                self.stats.screened += 1;
+                self.stats.cells += 1;
+                None
+            }
+            Outcome::Unresolved => {
+                self.stats.scanned += 1;
+                scan(&mut rays, self.dirs.of(s), &COARSE_SCAN, s.tilt_max)
+                    .map(|e| refine_region(&mut rays, e))
+            }
+        };
+        self.stats.evals += rays.evals;
+        answer.filter(|e| e.counts(s, tol))
+    }
+}
+
+/// The least admissible tilt near `e` (n_eff ≥ 6): the boundary of the region on `e`'s own
+/// ray, then the pattern search over ray directions ([`refine`]); kept only when smaller.
+fn refine_region(rays: &mut RegionRays<'_>, e: Equilibrium) -> Equilibrium {
+    if !(e.tilt > 0.0) {
+        return e;
+    }
+    let n = e.phi / e.tilt;
+    let e1 = match rays.first(&n, e.tilt, e.tilt, COARSE_SCAN.steps) {
+        Some(f) if f.tilt <= e.tilt => f,
+        _ => e,
+    };
+    // Directions within a few finest cubes of the branch and bound's answer.
+    let h = rays.s.tilt_max / 3.0 / (1u64 << region::REGION_DEPTH) as f64;
+    let spacing = (4.0 * h / e1.tilt).min(0.5);
+    let e2 = refine(rays, n, e1, spacing, COARSE_SCAN.steps);
+    if e2.tilt <= e1.tilt { e2 } else { e1 }
 }
 
 /// The local refinement of a scanned equilibrium `e`: SQP from it, kept when it converges

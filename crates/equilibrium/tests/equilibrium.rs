@@ -227,20 +227,3 @@ fn fast_agrees_with_the_reference() {
     assert!(a.passed(), "{a:?}");
     assert_eq!(a.cases, 300);
 }
-
-#[test]
-fn too_few_effective_cables_are_refused() {
-    let r = robot()
-        .with_overrides(&["cables.singles=1".parse().unwrap()])
-        .unwrap();
-    let err = Setup::new(&r, &r.arrangement(0).unwrap()).unwrap_err();
-    assert!(err.to_string().contains("cables.singles"), "{err}");
-    // Three singles need a ninth exit.
-    let text = format!(
-        "{}\n[[exit]]\nname = \"A9\"\nposition = [0.0, 1.75, 3.9]\n",
-        cablespace_model::preset_text("ls2n-psw").unwrap()
-    );
-    let r = Robot::from_toml_with(&text, &["cables.singles=3".parse().unwrap()]).unwrap();
-    let err = Setup::new(&r, &r.arrangement(0).unwrap()).unwrap_err();
-    assert!(err.to_string().contains("exactly 5"), "{err}");
-}

@@ -101,8 +101,9 @@ pub fn evaluate_tilt(
 pub const TILT_HEADER: &str = "x,y,z,feasible,margin,tilt_deg,rot_x,rot_y,rot_z";
 
 /// The CSV of a workspace in equilibrium mode: [`TILT_HEADER`], then `ten_<cable>` (N) for
-/// every cable in cable order and `curvature` (N·m). Where no admissible orientation exists
-/// within θ_max: `feasible` 0, margin `-inf` and empty fields. Never NaN.
+/// every cable in cable order and `curvature` (N·m; `inf` where the pose has no free motion,
+/// n_eff ≥ 6). Where no admissible orientation exists within θ_max: `feasible` 0, margin
+/// `-inf` and empty fields. Never NaN.
 pub fn tilt_workspace_csv(ws: &crate::Workspace, cables: &[String]) -> String {
     use cablespace_output::csv::push_f64;
     let mut s = String::with_capacity(ws.points.len() * 160);
@@ -132,7 +133,12 @@ pub fn tilt_workspace_csv(ws: &crate::Workspace, cables: &[String]) -> String {
                     push_f64(&mut s, *t).expect("finite tension");
                 }
                 s.push(',');
-                push_f64(&mut s, e.curvature).expect("finite curvature");
+                if e.curvature == f64::INFINITY {
+                    // n_eff ≥ 6 with M of rank 6: no free motion (docs/model.md §9).
+                    s.push_str("inf");
+                } else {
+                    push_f64(&mut s, e.curvature).expect("finite curvature");
+                }
             }
             None => {
                 s.push_str("0,-inf,,,,");
@@ -148,7 +154,7 @@ pub fn tilt_workspace_csv(ws: &crate::Workspace, cables: &[String]) -> String {
 }
 
 /// One point of a workspace in equilibrium mode as JSON (the CSV's fields; `null` where the
-/// CSV is empty).
+/// CSV is empty, and for an infinite curvature).
 pub fn tilt_point_json(
     p: &[f64; 3],
     e: Option<&cablespace_equilibrium::Equilibrium>,
@@ -159,7 +165,8 @@ pub fn tilt_point_json(
             "x": p[0], "y": p[1], "z": p[2], "feasible": true, "margin": e.margin,
             "tilt_deg": e.tilt.to_degrees(),
             "rot_x": e.phi[0], "rot_y": e.phi[1], "rot_z": e.phi[2],
-            "tensions": &e.tensions[..n], "curvature": e.curvature,
+            "tensions": &e.tensions[..n],
+            "curvature": e.curvature.is_finite().then_some(e.curvature),
         }),
         None => serde_json::json!({
             "x": p[0], "y": p[1], "z": p[2], "feasible": false, "margin": null,

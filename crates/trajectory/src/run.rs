@@ -63,6 +63,15 @@ pub fn run(
     rate: f64,
 ) -> Result<Vec<Row>, EquilibriumError> {
     let s = Setup::new(robot, arr)?;
+    if s.n_eff != 5 {
+        // The settled pose solves n_eff + 6 equations for the 6 pose coordinates and the
+        // n_eff tensions with M 6×5 (docs/model.md §10).
+        return Err(EquilibriumError::Unsupported(format!(
+            "trajectories need exactly 5 effective cables (3 loops + 2 singles); this robot \
+             has {} (`cables.singles` = {})",
+            s.n_eff, robot.singles
+        )));
+    }
     let times = traj.sample_times(rate);
     let mut rows = Vec::with_capacity(times.len());
     let mut prev: Option<(Vector3<f64>, nalgebra::Matrix3<f64>)> = None;

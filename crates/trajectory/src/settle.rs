@@ -81,7 +81,8 @@ pub struct Settler<'a> {
 }
 
 impl<'a> Settler<'a> {
-    /// Locks the effective lengths at `target` (m).
+    /// Locks the effective lengths at `target` (m). The setup must have n_eff = 5 (the
+    /// checks of [`crate::run`]).
     pub fn new(s: &'a Setup, target: [f64; MAX_CABLES]) -> Settler<'a> {
         Settler { s, target }
     }

@@ -200,3 +200,19 @@ fn trajectory_files_are_validated() {
     let (l, pose) = winch_lengths(&r, &s, &Vector3::new(0.0, 0.0, 1.0), &[0.0; 3]).unwrap();
     assert_eq!(&l[..8], &pose.len[..8]);
 }
+
+#[test]
+fn trajectories_refuse_other_than_five_effective_cables() {
+    // Three singles (a ninth exit): equilibrium mode accepts the robot, the settled pose does
+    // not (it needs M 6×5).
+    let text = format!(
+        "{}\n[[exit]]\nname = \"A9\"\nposition = [0.0, 1.75, 3.9]\n",
+        cablespace_model::preset_text("ls2n-psw").unwrap()
+    );
+    let r = Robot::from_toml_with(&text, &["cables.singles=3".parse().unwrap()]).unwrap();
+    let arr = r.arrangement(0).unwrap();
+    assert!(Setup::new(&r, &arr).is_ok());
+    let traj = Trajectory::builtin("paper-t1", &r).unwrap();
+    let err = run(&r, &arr, &traj, 10.0).unwrap_err();
+    assert!(err.to_string().contains("cables.singles"), "{err}");
+}
