@@ -47,6 +47,22 @@ def test_bad_equilibrium_input() -> None:
         few.workspace(0, mode="equilibrium", divisions=1)
 
 
+def test_six_effective_cables_balance_on_a_region(tmp_path) -> None:
+    # A ninth exit on the mirror plane and three singles: n_eff = 6 (the region of §9).
+    text = Robot.preset("ls2n-psw").to_toml().replace("singles = 2", "singles = 3", 1)
+    assert "singles = 3" in text
+    path = tmp_path / "nine.toml"
+    path.write_text(text + '\n[[exit]]\nname = "A9"\nposition = [0.0, 1.75, 3.9]\n')
+    nine = Robot.from_toml(path)
+    ws = nine.workspace(12345678, mode="equilibrium")
+    ok = ws.feasible
+    assert ok.any() and (~ok).any()
+    assert np.isnan(ws.tilt[~ok]).all() and not np.isnan(ws.tilt[ok]).any()
+    # Both kinds of point: the level plate balances (θ* = 0), or it must tilt.
+    assert (ws.tilt[ok] == 0.0).any() and (ws.tilt[ok] > 0.0).any()
+    assert (ws.tilt[ok] <= 10.0 + 1e-9).all() and (ws.margin[ok] >= -cablespace.DEFAULT_TOL * 50.0).all()
+
+
 def test_plot_tilt(robot: Robot) -> None:
     pytest.importorskip("matplotlib")
     from cablespace import plot

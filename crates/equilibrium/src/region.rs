@@ -221,7 +221,17 @@ impl crate::scan::RayScan for RegionRays<'_> {
     fn up(&self) -> Vector3<f64> {
         self.s.up
     }
+
+    fn refine_limits(&self) -> (f64, usize) {
+        (REFINE_GAIN, REFINE_MOVES)
+    }
 }
+
+/// The least tilt decrease (rad) the ray refinement counts as a move on a region's
+/// boundary (10⁻¹⁰ rad ≈ 6·10⁻⁹°), and the most moves it makes.
+pub const REFINE_GAIN: f64 = 1e-10;
+/// See [`REFINE_GAIN`].
+pub const REFINE_MOVES: usize = 400;
 
 /// A cube of the tilt ball in the branch and bound: centre, half side, depth, and its
 /// nearest distance to the origin (the least tilt it can hold).

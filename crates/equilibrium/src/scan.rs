@@ -82,6 +82,12 @@ pub(crate) trait RayScan {
     fn origin(&mut self) -> Option<Equilibrium>;
     /// The vertical, on which the refinement builds its tangent frames.
     fn up(&self) -> Vector3<f64>;
+    /// The least tilt decrease (rad) that counts as a move of the refinement, and the most
+    /// moves it makes: a boundary found by bisection can descend by rounding-size steps
+    /// for ever along a curved valley. None for roots of det[M | w′] (n_eff = 5).
+    fn refine_limits(&self) -> (f64, usize) {
+        (0.0, usize::MAX)
+    }
 }
 
 /// The equilibrium function along rays from one position.
@@ -258,7 +264,9 @@ pub(crate) fn refine<R: RayScan>(
     let (mut n, mut e) = (n0, e0);
     let mut step = spacing;
     let up = rays.up();
-    while step > 1e-7 {
+    let (gain, max_moves) = rays.refine_limits();
+    let mut moves = 0;
+    while step > 1e-7 && moves < max_moves {
         let c = n.cross(&up);
         let t1 = if c.norm() > 1e-6 {
             c.normalize()
@@ -272,12 +280,16 @@ pub(crate) fn refine<R: RayScan>(
             let bar = next.as_ref().map_or(e.tilt, |b| b.1.tilt);
             if let Some(c) = rays.first(&m, e.tilt, bar, steps)
                 && c.tilt < bar
+                && c.tilt < e.tilt - gain
             {
                 next = Some((m, c));
             }
         }
         match next {
-            Some((m, c)) => (n, e) = (m, c),
+            Some((m, c)) => {
+                (n, e) = (m, c);
+                moves += 1;
+            }
             None => step *= 0.5,
         }
     }
