@@ -185,7 +185,8 @@ impl Pose {
     }
 
     /// g = det[M | w′] (scaled): zero exactly where w′ lies in the range of M (an
-    /// equilibrium orientation, when M has full rank).
+    /// equilibrium orientation, when M has full rank). For n_eff = 5 only (it uses the
+    /// first 5 columns; `crate::region` handles more).
     pub fn g(&self) -> f64 {
         let mut a = Matrix6::zeros();
         a.fixed_view_mut::<6, 5>(0, 0).copy_from(&self.m);
@@ -205,14 +206,14 @@ impl Pose {
 
     /// The effective tensions (scaled by 1/F) that best balance the plate here (least
     /// squares of M t̄ + w′ = 0) and the residual |M t̄ + w′| (scaled). `None` when M is
-    /// rank deficient.
+    /// rank deficient. For n_eff = 5 only, like [`Pose::g`].
     pub fn tensions(&self) -> Option<Balance> {
         self.tensions_from(&self.m.qr())
     }
 
     /// The unit null vector ν of Mᵀ (scaled): the free motion of the plate with the
     /// effective lengths locked is δp = L ν[0..3], δψ = ν[3..6] (δψ in F0). `None` when M
-    /// is rank deficient.
+    /// is rank deficient. For n_eff = 5 only, like [`Pose::g`].
     pub fn free_motion(&self) -> Option<Vector6<f64>> {
         Pose::motion_from(&self.m.qr().q())
     }

@@ -7,7 +7,7 @@
 //! puts every tension in its bounds; the LP that maximises the tension margin over z
 //! ([`examine_region`]) decides it and gives the tensions reported. With rank 6 the pose has
 //! no free motion (the effective lengths fix it), so it is stable; its curvature is reported
-//! as +∞ (written as an empty field). A rank-deficient M is never reported as an
+//! as +∞ (written `inf` in CSV, `null` in JSON). A rank-deficient M is never reported as an
 //! equilibrium.
 //!
 //! θ*(p) is 0 when R0 is admissible, else the least tilt of the admissible region:
@@ -284,10 +284,14 @@ impl Ord for Cube {
 }
 
 /// What the branch and bound established.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) enum Outcome {
-    /// An admissible orientation (verified) of the least tilt found.
-    Found(Equilibrium),
+    /// Admissible orientations (verified) of the least tilt found, in the caller's list;
+    /// `unresolved`: cubes nearer the origin were left undecided (finest level or budget).
+    Found {
+        /// Whether nearer cubes were left undecided.
+        unresolved: bool,
+    },
     /// Every cube rejected by the screen: no admissible orientation within θ_max.
     Proved,
     /// Cubes of the finest level (or beyond the budget) neither rejected nor admissible
@@ -305,12 +309,14 @@ pub(crate) fn least_tilt(
     screen: &mut Screen,
     rays: &mut RegionRays<'_>,
     heap: &mut BinaryHeap<Cube>,
+    found: &mut Vec<Equilibrium>,
 ) -> Outcome {
     let s = rays.s;
     let (p, tol) = (rays.p, rays.tol);
     let theta = s.tilt_max * (1.0 + 1e-9);
     let h0 = theta / 3.0;
     heap.clear();
+    found.clear();
     for k in 0..27 {
         let c = Vector3::new(
             (k % 3) as f64 - 1.0,
@@ -325,6 +331,18 @@ pub(crate) fn least_tilt(
     let mut best: Option<Equilibrium> = None;
     let mut unresolved = false;
     let mut screened = 0;
+    // A cube that survives the screen: its nearest point, if admissible.
+    let probe = |cube: &Cube, screen: &mut Screen, rays: &mut RegionRays<'_>| {
+        let rho = cube.h * 3f64.sqrt() * (1.0 + 1e-9);
+        if screen.rejects_cell(s, &p, tol, &cube.c, rho) {
+            return (true, None);
+        }
+        let q = cube.nearest();
+        let e = (q.norm() <= s.tilt_max)
+            .then(|| rays.admissible_at(&q).filter(|e| e.counts(s, tol)))
+            .flatten();
+        (false, e)
+    };
     while let Some(cube) = heap.pop() {
         if best.is_some_and(|b| cube.near >= b.tilt) {
             break;
@@ -334,16 +352,22 @@ pub(crate) fn least_tilt(
             unresolved = true;
             break;
         }
-        let rho = cube.h * 3f64.sqrt() * (1.0 + 1e-9);
-        if screen.rejects_cell(s, &p, tol, &cube.c, rho) {
+        let (rejected, near) = probe(&cube, screen, rays);
+        if rejected {
             continue;
         }
-        let q = cube.nearest();
-        if q.norm() <= s.tilt_max
-            && let Some(e) = rays.admissible_at(&q).filter(|e| e.counts(s, tol))
-        {
-            // Every cube left is at least this far from the origin.
-            return Outcome::Found(e);
+        if let Some(e) = near {
+            // Every cube left is at least this far from the origin. The cubes exactly as
+            // far (images of this one under the grid's signed permutations) are probed too,
+            // so that a mirrored problem gets the mirrored candidates whatever the order.
+            found.push(e);
+            while heap.peek().is_some_and(|c| c.near == cube.near) {
+                let c = heap.pop().expect("peeked");
+                if let (false, Some(e)) = probe(&c, screen, rays) {
+                    found.push(e);
+                }
+            }
+            return Outcome::Found { unresolved };
         }
         if cube.c.norm() <= s.tilt_max
             && let Some(e) = rays.admissible_at(&cube.c).filter(|e| e.counts(s, tol))
@@ -369,7 +393,10 @@ pub(crate) fn least_tilt(
         }
     }
     match best {
-        Some(e) => Outcome::Found(e),
+        Some(e) => {
+            found.push(e);
+            Outcome::Found { unresolved }
+        }
         None if unresolved => Outcome::Unresolved,
         None => Outcome::Proved,
     }

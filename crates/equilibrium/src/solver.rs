@@ -196,6 +196,7 @@ pub struct FastSolver {
     stats: SolverStats,
     lp: Lp,
     heap: BinaryHeap<Cube>,
+    found: Vec<Equilibrium>,
 }
 
 /// Splits of the branch and bound over the tilt ball (cells of side 2θ_max/3/2^depth).
@@ -212,6 +213,7 @@ impl FastSolver {
             stats: SolverStats::default(),
             lp: Lp::new(),
             heap: BinaryHeap::new(),
+            found: Vec::new(),
         }
     }
 }
@@ -305,8 +307,30 @@ impl FastSolver {
             self.stats.evals += rays.evals;
             return None;
         }
-        let answer = match region::least_tilt(&mut self.screen, &mut rays, &mut self.heap) {
-            Outcome::Found(e) => Some(refine_region(&mut rays, e)),
+        let outcome =
+            region::least_tilt(&mut self.screen, &mut rays, &mut self.heap, &mut self.found);
+        let answer = match outcome {
+            Outcome::Found { unresolved } => {
+                // Every candidate refined; the least tilt wins (the first on a tie).
+                let mut best: Option<Equilibrium> = None;
+                for &e in &self.found {
+                    let f = refine_region(&mut rays, e);
+                    if best.is_none_or(|b| f.tilt < b.tilt) {
+                        best = Some(f);
+                    }
+                }
+                if unresolved {
+                    // Nearer cubes were left undecided: the coarse scan looks there too.
+                    self.stats.scanned += 1;
+                    if let Some(e) = scan(&mut rays, self.dirs.of(s), &COARSE_SCAN, s.tilt_max) {
+                        let f = refine_region(&mut rays, e);
+                        if best.is_none_or(|b| f.tilt < b.tilt) {
+                            best = Some(f);
+                        }
+                    }
+                }
+                best
+            }
             Outcome::Proved => {
                 self.stats.screened += 1;
                 self.stats.cells += 1;

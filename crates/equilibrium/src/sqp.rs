@@ -46,6 +46,10 @@ fn eval(s: &Setup, p: &Vector3<f64>, phi: &Vector3<f64>) -> Option<(f64, Vector5
 
 /// SQP from `start`; `evals` counts the evaluations of the pose.
 pub fn solve(s: &Setup, p: &Vector3<f64>, start: &Vector3<f64>, evals: &mut u64) -> Local {
+    if s.n_eff != 5 {
+        // The surface det[M | w′] = 0 exists for 5 effective cables only.
+        return Local::Failed;
+    }
     let mut phi = *start;
     let inv_f = 1.0 / s.force;
     for _ in 0..MAX_ITERATIONS {

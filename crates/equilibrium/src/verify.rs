@@ -46,7 +46,14 @@ impl Equilibrium {
 
 /// The equilibrium at `phi`, if the plate balances there (residual ≤ [`RESIDUAL_MAX`] with
 /// M of full rank): tensions, margin, curvature. `None` otherwise.
+///
+/// With more than 5 effective cables the plate balances on a region of orientations: this
+/// is then [`crate::region::examine_region`] (the tensions of the largest margin).
 pub fn examine(s: &Setup, p: &Vector3<f64>, phi: &Vector3<f64>) -> Option<Equilibrium> {
+    if s.n_eff != 5 {
+        let mut lp = cablespace_feasibility::seidel::Lp::new();
+        return crate::region::examine_region(s, p, phi, &mut lp);
+    }
     let pose = Pose::new(s, p, phi)?;
     let ((tbar, residual), nu) = pose.tensions_and_motion()?;
     if !(residual <= RESIDUAL_MAX) {
