@@ -22,7 +22,7 @@
 //!   of det[M | w′], and bisect to the boundary of the region on the first admissible sample.
 
 use crate::pose::{MAX_EFF, Pose};
-use crate::screen::Screen;
+use crate::screen::{Screen, children, grid_cube, nearest_distance};
 use crate::setup::{MAX_CABLES, Setup};
 use crate::verify::{Equilibrium, RESIDUAL_MAX};
 use cablespace_feasibility::seidel::{Lp, MAXD, NONE};
@@ -169,7 +169,18 @@ pub(crate) struct RegionRays<'a> {
     pub evals: u64,
 }
 
-impl RegionRays<'_> {
+impl<'a> RegionRays<'a> {
+    /// Rays from `p` of setup `s` (tolerance `tol`, N), solving their LPs in `lp`.
+    pub fn new(s: &'a Setup, p: &Vector3<f64>, tol: f64, lp: &'a mut Lp) -> RegionRays<'a> {
+        RegionRays {
+            s,
+            p: *p,
+            tol,
+            lp,
+            evals: 0,
+        }
+    }
+
     /// The equilibrium at `phi` if it is admissible.
     pub fn admissible_at(&mut self, phi: &Vector3<f64>) -> Option<Equilibrium> {
         self.evals += 1;
@@ -246,7 +257,7 @@ pub(crate) struct Cube {
 impl Cube {
     fn new(c: Vector3<f64>, h: f64, depth: usize) -> Cube {
         Cube {
-            near: c.map(|x| (x.abs() - h).max(0.0)).norm(),
+            near: nearest_distance(&c, h),
             c,
             h,
             depth,
@@ -318,12 +329,7 @@ pub(crate) fn least_tilt(
     heap.clear();
     found.clear();
     for k in 0..27 {
-        let c = Vector3::new(
-            (k % 3) as f64 - 1.0,
-            ((k / 3) % 3) as f64 - 1.0,
-            (k / 9) as f64 - 1.0,
-        ) * (2.0 * h0);
-        let cube = Cube::new(c, h0, 0);
+        let cube = Cube::new(grid_cube(k, 2.0 * h0), h0, 0);
         if cube.near <= theta {
             heap.push(cube);
         }
@@ -380,13 +386,8 @@ pub(crate) fn least_tilt(
             continue;
         }
         let half = cube.h / 2.0;
-        for k in 0..8 {
-            let o = Vector3::new(
-                if k & 1 == 0 { -half } else { half },
-                if k & 2 == 0 { -half } else { half },
-                if k & 4 == 0 { -half } else { half },
-            );
-            let kid = Cube::new(cube.c + o, half, cube.depth + 1);
+        for c in children(&cube.c, half) {
+            let kid = Cube::new(c, half, cube.depth + 1);
             if kid.near <= theta && best.is_none_or(|b| kid.near < b.tilt) {
                 heap.push(kid);
             }

@@ -275,11 +275,7 @@ impl Screen {
             13usize, 4, 10, 12, 14, 16, 22, 0, 1, 2, 3, 5, 6, 7, 8, 9, 11, 15, 17, 18, 19, 20, 21,
             23, 24, 25, 26,
         ] {
-            let c = Vector3::new(
-                (k % 3) as f64 - 1.0,
-                ((k / 3) % 3) as f64 - 1.0,
-                (k / 9) as f64 - 1.0,
-            ) * side;
+            let c = grid_cube(k, side);
             if !self.rejects_cell(s, p, tol, &c, rho) {
                 return false;
             }
@@ -321,17 +317,12 @@ impl Screen {
         self.begin(s);
         // Popped centre cube first: the likeliest to hold an equilibrium.
         for k in (0..27).filter(|&k| k != 13).chain([13]) {
-            let c = Vector3::new(
-                (k % 3) as f64 - 1.0,
-                ((k / 3) % 3) as f64 - 1.0,
-                (k / 9) as f64 - 1.0,
-            ) * (2.0 * h0);
-            self.stack.push((c, h0, 0));
+            self.stack.push((grid_cube(k, 2.0 * h0), h0, 0));
         }
         let mut lps = 0;
         while let Some((c, h, d)) = self.stack.pop() {
             // The cube's nearest point to the origin: skip cubes outside the ball.
-            let near = c.map(|x| (x.abs() - h).max(0.0)).norm();
+            let near = nearest_distance(&c, h);
             if near > theta {
                 continue;
             }
@@ -349,13 +340,8 @@ impl Screen {
             let q = h / 2.0;
             // Children nearest the origin popped first.
             let mut kids = [(Vector3::zeros(), 0.0f64); 8];
-            for (k, kid) in kids.iter_mut().enumerate() {
-                let o = Vector3::new(
-                    if k & 1 == 0 { -q } else { q },
-                    if k & 2 == 0 { -q } else { q },
-                    if k & 4 == 0 { -q } else { q },
-                );
-                *kid = (c + o, (c + o).norm());
+            for (kid, kc) in kids.iter_mut().zip(children(&c, q)) {
+                *kid = (kc, kc.norm());
             }
             kids.sort_by(|a, b| b.1.total_cmp(&a.1));
             for (kc, _) in kids {
@@ -514,4 +500,31 @@ fn null_combination(a: &[[f64; MAXD]; MAXD + 2], n: usize, d: usize) -> Option<[
         y[i] = v[i] / norm;
     }
     Some(y)
+}
+
+/// The centre of cube `k` (0..27, x fastest) of the 3×3×3 grid of cubes of side `side`
+/// centred on the origin (the tilt ball's first cover).
+pub(crate) fn grid_cube(k: usize, side: f64) -> Vector3<f64> {
+    Vector3::new(
+        (k % 3) as f64 - 1.0,
+        ((k / 3) % 3) as f64 - 1.0,
+        (k / 9) as f64 - 1.0,
+    ) * side
+}
+
+/// The centres of the 8 cubes of half side `q` that split the cube of half side 2q at `c`;
+/// child k lies on the + side of axis i when bit i of k is set.
+pub(crate) fn children(c: &Vector3<f64>, q: f64) -> [Vector3<f64>; 8] {
+    std::array::from_fn(|k| {
+        c + Vector3::new(
+            if k & 1 == 0 { -q } else { q },
+            if k & 2 == 0 { -q } else { q },
+            if k & 4 == 0 { -q } else { q },
+        )
+    })
+}
+
+/// The distance from the origin to the cube of half side `h` at `c` (the least tilt in it).
+pub(crate) fn nearest_distance(c: &Vector3<f64>, h: f64) -> f64 {
+    c.map(|x| (x.abs() - h).max(0.0)).norm()
 }

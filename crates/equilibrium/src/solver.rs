@@ -162,13 +162,7 @@ impl TiltSolver for ReferenceSolver {
         if s.n_eff >= 6 {
             // The region (docs/model.md §9): the same scan, admissibility along each ray.
             let dirs = self.dirs.of(s);
-            let mut rays = RegionRays {
-                s,
-                p: *p,
-                tol,
-                lp: &mut self.lp,
-                evals: 0,
-            };
+            let mut rays = RegionRays::new(s, p, tol, &mut self.lp);
             let found = scan(&mut rays, dirs, &self.params, s.tilt_max);
             self.stats.evals += rays.evals;
             return Ok(found.filter(|e| e.counts(s, tol)));
@@ -289,13 +283,7 @@ impl FastSolver {
     /// refinement of what it finds; the coarse scan only when the branch and bound proves
     /// nothing.
     fn solve_region(&mut self, s: &Setup, p: &Vector3<f64>, tol: f64) -> Option<Equilibrium> {
-        let mut rays = RegionRays {
-            s,
-            p: *p,
-            tol,
-            lp: &mut self.lp,
-            evals: 0,
-        };
+        let mut rays = RegionRays::new(s, p, tol, &mut self.lp);
         let zero = Vector3::zeros();
         if let Some(e) = rays.admissible_at(&zero) {
             self.stats.local += 1;
