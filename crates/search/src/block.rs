@@ -107,11 +107,16 @@ pub struct BlockScratch {
     /// This point's columns `[cable][exit]` (`None`: zero-length cable) and wrist columns.
     cols: Vec<Option<Vector6<f64>>>,
     /// The same columns by component, `[cable][row][exit block][8]` (zero for a zero-length
-    /// cable), and their absolute values: a certificate's terms for all the exits of a
-    /// cable are then a few vector operations.
+    /// cable): a certificate's terms for all the exits of a cable are then a few vector
+    /// operations.
     cx: Vec<f64>,
-    ax: Vec<f64>,
-    /// `ne` rounded up to a multiple of 8 (the exit blocks of `cx`, `ax`).
+    /// `[cable][row]`: the largest `|w_i|` over the cable's exits at this point. The rounding
+    /// guard of a term needs an upper bound of `Σ_i |y_i||w_i|`; one per cable, from these,
+    /// serves all its exits (it is at least the exit's own sum, floating-point products and
+    /// sums of non-negative numbers being monotone, so a term is never smaller than
+    /// [`SplitCert::term`]'s).
+    amax: Vec<f64>,
+    /// `ne` rounded up to a multiple of 8 (the exit blocks of `cx`).
     ne8: usize,
     /// Scratch: the terms of one cable for every exit.
     gbuf: Vec<f64>,
@@ -164,7 +169,7 @@ impl BlockScratch {
             s: vec![[0.0; POOL]; nc + 1],
             cols: vec![None; nc * ne],
             cx: vec![0.0; nc * 6 * ne.next_multiple_of(8)],
-            ax: vec![0.0; nc * 6 * ne.next_multiple_of(8)],
+            amax: vec![0.0; nc * 6],
             ne8: ne.next_multiple_of(8),
             gbuf: vec![0.0; ne.next_multiple_of(8)],
             wrist,
@@ -178,7 +183,7 @@ impl BlockScratch {
     }
 
     /// Tabulates pool entry `k` of point `p` for `c` (or empties it), from the point's
-    /// columns (`cx`, `ax`).
+    /// columns (`cx`, `amax`).
     fn tabulate(&mut self, eval: &Evaluator, p: usize, k: usize, c: Option<&Certificate>) {
         let (nc, ne) = (self.nc, self.ne);
         let split = c.and_then(|c| SplitCert::new(c, eval.template(), eval.tol()));
@@ -191,25 +196,29 @@ impl BlockScratch {
             let nb = self.ne8 / 8;
             for j in (0..nc).rev() {
                 let (gs, gsa) = sp.wrist(&self.wrist[j]);
-                // g and ga of eight exits at a time, in registers.
+                // The guard's sum for every exit of the cable (see `amax`), in the order of
+                // `SplitCert::term`.
+                let am = &self.amax[j * 6..j * 6 + 6];
+                let ga = (am[0] * ya[0] + am[1] * ya[1])
+                    + (am[2] * ya[2] + am[3] * ya[3])
+                    + (am[4] * ya[4] + am[5] * ya[5])
+                    + gsa;
+                // g of eight exits at a time, in registers.
                 for blk in 0..nb {
                     let mut g = [gs; 8];
-                    let mut ga = [gsa; 8];
                     for i in 0..6 {
                         let at = ((j * 6 + i) * nb + blk) * 8;
                         let row: &[f64; 8] = self.cx[at..at + 8].try_into().expect("8");
-                        let arow: &[f64; 8] = self.ax[at..at + 8].try_into().expect("8");
-                        let (yi, ai) = (y[i], ya[i]);
+                        let yi = y[i];
                         for e in 0..8 {
                             g[e] += yi * row[e];
-                            ga[e] += ai * arow[e];
                         }
                     }
                     let out: &mut [f64; 8] = (&mut self.gbuf[blk * 8..blk * 8 + 8])
                         .try_into()
                         .expect("8");
                     for e in 0..8 {
-                        out[e] = sp.finish(g[e], ga[e]);
+                        out[e] = sp.finish(g[e], ga);
                     }
                 }
                 let mut big = f64::NEG_INFINITY;
@@ -387,6 +396,7 @@ impl Evaluator {
                 return Ok(false);
             }
             let ne8 = sc.ne8;
+            sc.amax.fill(0.0);
             for j in 0..nc {
                 for e in 0..ne {
                     let c = self.column(e, anchors[j], p);
@@ -395,7 +405,8 @@ impl Evaluator {
                     for i in 0..6 {
                         let at = (j * 6 + i) * ne8 + e;
                         sc.cx[at] = c[i];
-                        sc.ax[at] = c[i].abs();
+                        let a = &mut sc.amax[j * 6 + i];
+                        *a = a.max(c[i].abs());
                     }
                 }
             }
@@ -417,6 +428,10 @@ impl Evaluator {
                 // Prefix sums are valid up to the common prefix with the previous
                 // arrangement, whose nodes were checked then.
                 let mut d = sc.lcp[i];
+                // Nodes deeper than this hold this arrangement alone: their bound is never
+                // below its own sum (each term is at most its depth's largest), so only the
+                // leaf is checked there (a node is only a shortcut to its leaves).
+                let shared = if i + 1 < b { sc.lcp[i + 1] } else { 0 };
                 let mut decided_at = None;
                 if pool
                     && i == 0
@@ -441,7 +456,9 @@ impl Evaluator {
                             s[k] = prev[k] + t[k];
                         }
                         sc.s[d] = s;
-                        if let Some(k) = BlockScratch::decides(&s, &sc.m[mb + d], &sc.l[p]) {
+                        if (d <= shared || d == nc)
+                            && let Some(k) = BlockScratch::decides(&s, &sc.m[mb + d], &sc.l[p])
+                        {
                             sc.stamp[p * POOL + k] = sc.clock;
                             decided_at = Some(d);
                         }
