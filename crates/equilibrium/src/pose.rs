@@ -116,40 +116,34 @@ impl Pose {
             extra: [Vector6::zeros(); MAX_EFF - 5],
             w: Vector6::zeros(),
         };
-        let inv_l = 1.0 / s.length;
         let mut col = [Vector6::zeros(); MAX_CABLES];
         for j in 0..s.n {
-            let r = rot * s.anchor[j];
-            let l = s.exit[j] - p - r;
-            let len = l.norm();
-            if !(len >= cablespace_model::robot::MIN_CABLE_LENGTH) || !len.is_finite() {
-                return None;
-            }
-            let u = l / len;
-            let mo = r.cross(&u) * inv_l;
+            let (r, u, len, c) = cable(s, p, &rot, j)?;
             pose.r[j] = r;
             pose.u[j] = u;
             pose.len[j] = len;
-            col[j] = Vector6::new(u.x, u.y, u.z, mo.x, mo.y, mo.z);
+            col[j] = c;
         }
-        let inv_f = 1.0 / s.force;
-        let wm = pose.rc.cross(&s.weight) * inv_l;
-        let mut w = Vector6::new(s.weight.x, s.weight.y, s.weight.z, wm.x, wm.y, wm.z) * inv_f;
-        for i in 0..s.n_loops {
-            let (a, b) = (col[2 * i], col[2 * i + 1]);
-            pose.m.set_column(i, &(a + b));
-            w += (a - b) * (s.diff[i] / 2.0 * inv_f);
-        }
-        for k in s.n_loops..s.n_eff {
-            let c = &col[2 * s.n_loops + (k - s.n_loops)];
-            if k < 5 {
-                pose.m.set_column(k, c);
-            } else {
-                pose.extra[k - 5] = *c;
+        pose.w = effective(s, &col, &pose.rc, &mut pose.m, &mut pose.extra);
+        Some(pose)
+    }
+
+    /// [`Pose::g_normalised`] of the pose of `s` at `p` and rotation vector `phi`, NaN where
+    /// [`Pose::new`] has no pose: the same arithmetic without building the pose (what the
+    /// ray scans evaluate thousands of times per point).
+    pub fn g_normalised_at(s: &Setup, p: &Vector3<f64>, phi: &Vector3<f64>) -> f64 {
+        let rot = exp_so3(phi) * s.r0;
+        let mut col = [Vector6::zeros(); MAX_CABLES];
+        for j in 0..s.n {
+            match cable(s, p, &rot, j) {
+                Some((_, _, _, c)) => col[j] = c,
+                None => return f64::NAN,
             }
         }
-        pose.w = w;
-        Some(pose)
+        let mut m = Matrix6x5::zeros();
+        let mut extra = [Vector6::zeros(); MAX_EFF - 5];
+        let w = effective(s, &col, &(rot * s.com), &mut m, &mut extra);
+        g_normalised(&m, &w)
     }
 
     /// Effective column `k` of M (scaled), any k < n_eff.
@@ -188,20 +182,13 @@ impl Pose {
     /// equilibrium orientation, when M has full rank). For n_eff = 5 only (it uses the
     /// first 5 columns; `crate::region` handles more).
     pub fn g(&self) -> f64 {
-        let mut a = Matrix6::zeros();
-        a.fixed_view_mut::<6, 5>(0, 0).copy_from(&self.m);
-        a.set_column(5, &self.w);
-        a.determinant()
+        det(&self.m, &self.w)
     }
 
     /// g divided by its Hadamard bound (the product of the column norms), in [−1, 1]:
     /// values below [`G_NOISE`] in magnitude are rounding noise, not a sign. 0 when w′ = 0.
     pub fn g_normalised(&self) -> f64 {
-        let mut bound = self.w.norm();
-        for k in 0..5 {
-            bound *= self.m.column(k).norm();
-        }
-        if bound > 0.0 { self.g() / bound } else { 0.0 }
+        g_normalised(&self.m, &self.w)
     }
 
     /// The effective tensions (scaled by 1/F) that best balance the plate here (least
@@ -260,4 +247,73 @@ impl Pose {
         let n = v.norm();
         (n > 0.0).then(|| v / n)
     }
+}
+
+/// det[m | w].
+fn det(m: &Matrix6x5, w: &Vector6<f64>) -> f64 {
+    let mut a = Matrix6::zeros();
+    a.fixed_view_mut::<6, 5>(0, 0).copy_from(m);
+    a.set_column(5, w);
+    a.determinant()
+}
+
+/// det[m | w] divided by the product of the column norms (see [`Pose::g_normalised`]).
+fn g_normalised(m: &Matrix6x5, w: &Vector6<f64>) -> f64 {
+    let mut bound = w.norm();
+    for k in 0..5 {
+        bound *= m.column(k).norm();
+    }
+    if bound > 0.0 { det(m, w) / bound } else { 0.0 }
+}
+
+/// Cable `j` of `s` at position `p` and orientation `rot`: R b, u, ℓ and its plate column
+/// (moment rows divided by L); `None` when it has zero length or is not finite.
+#[inline]
+fn cable(
+    s: &Setup,
+    p: &Vector3<f64>,
+    rot: &Matrix3<f64>,
+    j: usize,
+) -> Option<(Vector3<f64>, Vector3<f64>, f64, Vector6<f64>)> {
+    let inv_l = 1.0 / s.length;
+    let r = rot * s.anchor[j];
+    let l = s.exit[j] - p - r;
+    let len = l.norm();
+    if !(len >= cablespace_model::robot::MIN_CABLE_LENGTH) || !len.is_finite() {
+        return None;
+    }
+    let u = l / len;
+    let mo = r.cross(&u) * inv_l;
+    Some((r, u, len, Vector6::new(u.x, u.y, u.z, mo.x, mo.y, mo.z)))
+}
+
+/// The effective columns of the cables' plate columns `col` (the first five into `m`, the
+/// rest into `extra`) and w′ (the weight's wrench with the centre of mass at `rc`, plus
+/// the fixed strand differences), all scaled.
+#[inline]
+fn effective(
+    s: &Setup,
+    col: &[Vector6<f64>; MAX_CABLES],
+    rc: &Vector3<f64>,
+    m: &mut Matrix6x5,
+    extra: &mut [Vector6<f64>; MAX_EFF - 5],
+) -> Vector6<f64> {
+    let inv_l = 1.0 / s.length;
+    let inv_f = 1.0 / s.force;
+    let wm = rc.cross(&s.weight) * inv_l;
+    let mut w = Vector6::new(s.weight.x, s.weight.y, s.weight.z, wm.x, wm.y, wm.z) * inv_f;
+    for i in 0..s.n_loops {
+        let (a, b) = (col[2 * i], col[2 * i + 1]);
+        m.set_column(i, &(a + b));
+        w += (a - b) * (s.diff[i] / 2.0 * inv_f);
+    }
+    for k in s.n_loops..s.n_eff {
+        let c = &col[2 * s.n_loops + (k - s.n_loops)];
+        if k < 5 {
+            m.set_column(k, c);
+        } else {
+            extra[k - 5] = *c;
+        }
+    }
+    w
 }

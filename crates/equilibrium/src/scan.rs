@@ -103,7 +103,7 @@ pub(crate) struct Rays<'a> {
 
 impl<'a> Rays<'a> {
     pub fn new(s: &'a Setup, p: &Vector3<f64>, tol: f64) -> Rays<'a> {
-        let g0 = Pose::new(s, p, &Vector3::zeros()).map_or(f64::NAN, |x| x.g_normalised());
+        let g0 = Pose::g_normalised_at(s, p, &Vector3::zeros());
         Rays {
             s,
             p: *p,
@@ -115,7 +115,7 @@ impl<'a> Rays<'a> {
 
     fn g(&mut self, phi: &Vector3<f64>) -> f64 {
         self.evals += 1;
-        Pose::new(self.s, &self.p, phi).map_or(f64::NAN, |x| x.g_normalised())
+        Pose::g_normalised_at(self.s, &self.p, phi)
     }
 
     /// The equilibrium at `phi` if it is one and admissible.

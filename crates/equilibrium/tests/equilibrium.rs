@@ -3,7 +3,7 @@
 
 use cablespace_equilibrium::agreement::{Rng, agreement};
 use cablespace_equilibrium::{
-    FastSolver, ReferenceSolver, Screen, Setup, TiltSolver, examine, exp_so3,
+    FastSolver, Pose, ReferenceSolver, Screen, Setup, TiltSolver, examine, exp_so3,
 };
 use cablespace_model::Robot;
 use nalgebra::{Vector3, Vector6};
@@ -226,4 +226,44 @@ fn fast_agrees_with_the_reference() {
     println!("{a:?}");
     assert!(a.passed(), "{a:?}");
     assert_eq!(a.cases, 300);
+}
+
+/// The scans' light determinant (`Pose::g_normalised_at`, no pose built) is the pose's own
+/// `g_normalised`, bit for bit, on random arrangements, points and orientations (tilts up
+/// to 60°), and NaN exactly where there is no pose.
+#[test]
+fn the_light_determinant_is_the_poses_own() {
+    let r = robot();
+    let mut rng = Rng::new(11);
+    let total = r.arrangements().count();
+    let (mut finite, mut none) = (0, 0);
+    for _ in 0..40 {
+        let arr = r.arrangement(rng.below(total)).unwrap();
+        let s = Setup::new(&r, &arr).unwrap();
+        for _ in 0..200 {
+            let p = r
+                .workspace
+                .grid
+                .point(rng.below(r.workspace.grid.len() as u64) as usize);
+            let mut phi = Vector3::new(rng.unit() - 0.5, rng.unit() - 0.5, rng.unit() - 0.5);
+            phi *= 1.05 * rng.unit() / phi.norm().max(1e-300);
+            let light = Pose::g_normalised_at(&s, &p, &phi);
+            match Pose::new(&s, &p, &phi) {
+                Some(pose) => {
+                    assert_eq!(
+                        light.to_bits(),
+                        pose.g_normalised().to_bits(),
+                        "{} {p:?} {phi:?}",
+                        arr.id
+                    );
+                    finite += 1;
+                }
+                None => {
+                    assert!(light.is_nan());
+                    none += 1;
+                }
+            }
+        }
+    }
+    assert!(finite > 7000, "{finite} poses, {none} without");
 }
