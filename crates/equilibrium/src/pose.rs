@@ -266,15 +266,13 @@ fn g_normalised(m: &Matrix6x5, w: &Vector6<f64>) -> f64 {
     if bound > 0.0 { det(m, w) / bound } else { 0.0 }
 }
 
+/// R b, u, ℓ and the plate column of a cable.
+type Cable = (Vector3<f64>, Vector3<f64>, f64, Vector6<f64>);
+
 /// Cable `j` of `s` at position `p` and orientation `rot`: R b, u, ℓ and its plate column
 /// (moment rows divided by L); `None` when it has zero length or is not finite.
 #[inline]
-fn cable(
-    s: &Setup,
-    p: &Vector3<f64>,
-    rot: &Matrix3<f64>,
-    j: usize,
-) -> Option<(Vector3<f64>, Vector3<f64>, f64, Vector6<f64>)> {
+fn cable(s: &Setup, p: &Vector3<f64>, rot: &Matrix3<f64>, j: usize) -> Option<Cable> {
     let inv_l = 1.0 / s.length;
     let r = rot * s.anchor[j];
     let l = s.exit[j] - p - r;
