@@ -47,6 +47,9 @@ pub struct Screen {
     /// tests' reference for the pool).
     pub pooling: bool,
     stack: Vec<(Vector3<f64>, f64, usize)>,
+    /// The centre of the last-level cube at which [`Screen::rejects_cells`] last stopped
+    /// (for this arrangement): a hint for [`Screen::holds_chain`] at the next point.
+    pub last_stop: Option<Vector3<f64>>,
     band: CellBand,
     /// Certificates learnt for the current arrangement (a ring, cleared when the setup
     /// changes). A certificate only ever rejects a cell whose LP is infeasible beyond the
@@ -150,6 +153,7 @@ impl Screen {
             certified: 0,
             pooling: true,
             stack: Vec::with_capacity(64),
+            last_stop: None,
             band: CellBand::default(),
             pool: [Vector6::zeros(); POOL],
             n_pool: 0,
@@ -335,6 +339,7 @@ impl Screen {
                 continue;
             }
             if d == depth {
+                self.last_stop = Some(c);
                 return false;
             }
             let q = h / 2.0;
@@ -348,6 +353,61 @@ impl Screen {
                 self.stack.push((kc, q, d + 1));
             }
         }
+        true
+    }
+
+    /// Whether [`Screen::rejects_cells`] with the same `depth` certainly returns `false`,
+    /// found cheaply: the cubes of its tree that contain `hint` (a cube of the 3×3×3 grid,
+    /// its child, …, `depth` splits down) are all inside the ball and none is rejected. The
+    /// branch and bound then reaches that last cube (and stops there) or runs out of budget
+    /// before: `false` either way, whatever it visits first. A cube's verdict does not depend
+    /// on the certificate pool (it only rejects what the LP rejects), so `true` here is
+    /// exactly a `false` of [`Screen::rejects_cells`]; `false` here proves nothing.
+    pub fn holds_chain(
+        &mut self,
+        s: &Setup,
+        p: &Vector3<f64>,
+        tol: f64,
+        depth: usize,
+        hint: &Vector3<f64>,
+    ) -> bool {
+        let theta = s.tilt_max * (1.0 + 1e-9);
+        let h0 = theta / 3.0;
+        self.begin(s);
+        // The grid cube nearest the hint, then the child on the hint's side, as the branch
+        // and bound computes them.
+        let side = |x: f64| {
+            if x < -h0 {
+                0
+            } else if x > h0 {
+                2
+            } else {
+                1
+            }
+        };
+        let k = side(hint.x) + 3 * side(hint.y) + 9 * side(hint.z);
+        let (mut c, mut h) = (grid_cube(k, 2.0 * h0), h0);
+        for d in 0..=depth {
+            if d > 0 {
+                let q = h / 2.0;
+                let mut k = 0;
+                for i in 0..3 {
+                    if hint[i] > c[i] {
+                        k |= 1 << i;
+                    }
+                }
+                c = children(&c, q)[k];
+                h = q;
+            }
+            if nearest_distance(&c, h) > theta {
+                return false;
+            }
+            let rho = h * 3f64.sqrt() * (1.0 + 1e-9);
+            if self.rejects_cell(s, p, tol, &c, rho) {
+                return false;
+            }
+        }
+        self.last_stop = Some(c);
         true
     }
 
@@ -393,6 +453,7 @@ impl Screen {
         }
         if !same {
             self.n_pool = 0;
+            self.last_stop = None;
         }
     }
 

@@ -242,17 +242,32 @@ impl TiltSolver for FastSolver {
         }
         let mut evals = 0;
         let local = sqp::solve(s, p, &Vector3::zeros(), &mut evals);
-        if let Local::Converged(e) = local
+        if let Local::Converged(e) = &local
             && e.counts(s, tol)
         {
             self.stats.local += 1;
             self.stats.evals += evals;
-            return Ok(Some(e));
+            return Ok(Some(*e));
         }
+        // Where SQP stopped on the surface (an equilibrium out of bounds or unstable), the
+        // screen usually cannot reject: when the cubes about it are not rejected, the branch
+        // and bound could not prove anything either (`Screen::holds_chain`), and is skipped.
+        let hint = match &local {
+            Local::Converged(e) if e.phi.norm() > 0.0 => {
+                Some(e.phi * (s.tilt_max / e.phi.norm()).min(1.0))
+            }
+            _ => None,
+        };
+        let hopeless = hint.is_some_and(|h| self.screen.holds_chain(s, p, tol, CELL_DEPTH, &h))
+            || self
+                .screen
+                .last_stop
+                .is_some_and(|h| self.screen.holds_chain(s, p, tol, CELL_DEPTH, &h));
         // Branch and bound: every cell of the tilt ball rejected proves the point infeasible.
-        if self
-            .screen
-            .rejects_cells(s, p, tol, CELL_DEPTH, CELL_BUDGET)
+        if !hopeless
+            && self
+                .screen
+                .rejects_cells(s, p, tol, CELL_DEPTH, CELL_BUDGET)
         {
             self.stats.screened += 1;
             self.stats.cells += 1;

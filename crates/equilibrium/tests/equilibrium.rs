@@ -2,6 +2,7 @@
 //! soundness and the fast solver's agreement with the reference.
 
 use cablespace_equilibrium::agreement::{Rng, agreement};
+use cablespace_equilibrium::solver::{CELL_BUDGET, CELL_DEPTH};
 use cablespace_equilibrium::{
     FastSolver, Pose, ReferenceSolver, Screen, Setup, TiltSolver, examine, exp_so3,
 };
@@ -266,4 +267,49 @@ fn the_light_determinant_is_the_poses_own() {
         }
     }
     assert!(finite > 7000, "{finite} poses, {none} without");
+}
+
+/// The fast solver skips the branch and bound where a chain of its cubes about a hint is
+/// not rejected (`Screen::holds_chain`): sound only if the branch and bound would then
+/// indeed prove nothing. On random arrangements, points and hints (in the ball and on its
+/// surface), every chain that holds goes with a branch and bound (on a screen with its
+/// own certificate pool) that returns `false`; chains do hold, and the branch and bound
+/// does prove points, so the check has teeth.
+#[test]
+fn a_chain_that_holds_means_the_branch_and_bound_proves_nothing() {
+    let r = robot();
+    let mut rng = Rng::new(23);
+    let total = r.arrangements().count();
+    let (mut held, mut proved) = (0, 0);
+    for _ in 0..16 {
+        let arr = r.arrangement(rng.below(total)).unwrap();
+        let s = Setup::new(&r, &arr).unwrap();
+        let (mut chain, mut bb) = (Screen::new(), Screen::new());
+        for i in (0..r.workspace.grid.len()).step_by(5) {
+            let p = r.workspace.grid.point(i);
+            if bb.rejects_ball(&s, &p, TOL) {
+                continue;
+            }
+            let proves = bb.rejects_cells(&s, &p, TOL, CELL_DEPTH, CELL_BUDGET);
+            proved += proves as u32;
+            for k in 0..4 {
+                let mut h = Vector3::new(rng.unit() - 0.5, rng.unit() - 0.5, rng.unit() - 0.5);
+                let radius = if k % 2 == 0 { rng.unit() } else { 1.0 };
+                h *= radius * s.tilt_max / h.norm().max(1e-300);
+                if chain.holds_chain(&s, &p, TOL, CELL_DEPTH, &h) {
+                    held += 1;
+                    assert!(
+                        !proves,
+                        "{} at {p:?}: a chain about {h:?} holds but the branch and bound proves the point",
+                        arr.id
+                    );
+                }
+            }
+        }
+    }
+    println!("chains held {held}, points proved {proved}");
+    assert!(
+        held > 20 && proved > 20,
+        "chains held {held}, points proved {proved}"
+    );
 }
