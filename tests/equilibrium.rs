@@ -127,12 +127,12 @@ fn search_ranks_with_mean_tilt_identically_for_any_thread_count() {
     let summary: serde_json::Value =
         serde_json::from_str(&read(d1.path().join("summary.json"))).unwrap();
     assert_eq!(summary["mode"], "equilibrium");
-    assert!(
-        summary["equilibrium_this_run"]["screened"]
-            .as_u64()
-            .unwrap()
-            > 0
-    );
+    let counter = |k: &str| summary["equilibrium_this_run"][k].as_u64().unwrap();
+    assert!(counter("screened") > 0);
+    // The screen's LPs: at least one per point, some decided by a pooled certificate.
+    assert!(counter("screen_cells") >= counter("points"));
+    assert!(counter("screen_cells_certified") > 0);
+    assert!(counter("screen_cells_certified") < counter("screen_cells"));
     // Exact top K: the head of the full ranking.
     let d3 = tempfile::tempdir().unwrap();
     let o3 = search(d3.path(), &["--top", "5"]);

@@ -326,6 +326,8 @@ fn summary(
             settled_by_local_solver: run.tilt.local,
             global_scans: run.tilt.scanned,
             pose_evaluations: run.tilt.evals,
+            screen_cells: run.tilt.lps,
+            screen_cells_certified: run.tilt.certified,
         }),
         histogram: Histogram {
             bin_width: 0.05,

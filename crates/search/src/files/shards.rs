@@ -197,6 +197,8 @@ pub fn merge(out: &Path, dirs: &[PathBuf]) -> Result<Summary, FilesError> {
         e.settled_by_local_solver = eq(&|e| e.settled_by_local_solver);
         e.global_scans = eq(&|e| e.global_scans);
         e.pose_evaluations = eq(&|e| e.pose_evaluations);
+        e.screen_cells = eq(&|e| e.screen_cells);
+        e.screen_cells_certified = eq(&|e| e.screen_cells_certified);
     }
     if let Some(sym) = &mut merged.symmetry {
         sym.representatives = sum(&|s| s.symmetry.as_ref().map_or(0, |y| y.representatives));

@@ -256,6 +256,12 @@ pub struct EquilibriumCounters {
     pub global_scans: u64,
     /// Evaluations of the pose.
     pub pose_evaluations: u64,
+    /// Screen LPs built: the ball and the cubes of the branch and bound, over all points.
+    #[serde(default)]
+    pub screen_cells: u64,
+    /// Of those, the ones a pooled Farkas certificate rejected without solving the LP.
+    #[serde(default)]
+    pub screen_cells_certified: u64,
 }
 
 /// `histogram`: R_S in 20 bins of width 0.05.
