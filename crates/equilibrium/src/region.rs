@@ -22,7 +22,7 @@
 //!   of det[M | w′], and bisect to the boundary of the region on the first admissible sample.
 
 use crate::pose::{MAX_EFF, Pose};
-use crate::screen::{Screen, children, grid_cube, nearest_distance};
+use crate::screen::{Screen, children, cube_chord, grid_cube, nearest_distance};
 use crate::setup::{MAX_CABLES, Setup};
 use crate::verify::{Equilibrium, RESIDUAL_MAX};
 use cablespace_feasibility::seidel::{Lp, MAXD, NONE};
@@ -339,7 +339,7 @@ pub(crate) fn least_tilt(
     let mut screened = 0;
     // A cube that survives the screen: its nearest point, if admissible.
     let probe = |cube: &Cube, screen: &mut Screen, rays: &mut RegionRays<'_>| {
-        let rho = cube.h * 3f64.sqrt() * (1.0 + 1e-9);
+        let rho = cube_chord(cube.h);
         if screen.rejects_cell(s, &p, tol, &cube.c, rho) {
             return (true, None);
         }

@@ -334,7 +334,7 @@ impl Screen {
             if lps > budget {
                 return false;
             }
-            let rho = h * 3f64.sqrt() * (1.0 + 1e-9);
+            let rho = cube_chord(h);
             if self.rejects_cell(s, p, tol, &c, rho) {
                 continue;
             }
@@ -402,7 +402,7 @@ impl Screen {
             if nearest_distance(&c, h) > theta {
                 return false;
             }
-            let rho = h * 3f64.sqrt() * (1.0 + 1e-9);
+            let rho = cube_chord(h);
             if self.rejects_cell(s, p, tol, &c, rho) {
                 return false;
             }
@@ -583,6 +583,12 @@ pub(crate) fn children(c: &Vector3<f64>, q: f64) -> [Vector3<f64>; 8] {
             if k & 4 == 0 { -q } else { q },
         )
     })
+}
+
+/// The chord a cube of half side `h` is screened with: its circumradius, widened by 1e-9
+/// (the branch and bounds and [`Screen::holds_chain`] must screen the same cells alike).
+pub(crate) fn cube_chord(h: f64) -> f64 {
+    h * 3f64.sqrt() * (1.0 + 1e-9)
 }
 
 /// The distance from the origin to the cube of half side `h` at `c` (the least tilt in it).
