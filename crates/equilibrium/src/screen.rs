@@ -3,13 +3,15 @@
 //! nonlinear solve.
 //!
 //! For every rotation R of angle θ ≤ θ_max about R0, each anchor moves by
-//! |R b − R0 b| = 2 sin(θ/2)|b| =: δ ≤ δ_max, so (for ℓ0 > δ) the cable direction moves by
-//! |Δu| ≤ 2δ/ℓ0 (|x/|x| − y/|y|| ≤ 2|x − y|/|x|) and the moment arm part by
-//! |Δ(R b × u)| ≤ δ + |b|·2δ/ℓ0; the gravity moment by 2 sin(θ/2)|c|·m|g|. So any equilibrium
-//! M(R) t̄ + w′(R) = 0 with t̄ in bounds satisfies |M(R0) t̄ + w′(R0)|_k ≤ β_k, with β_k the
-//! sum of these bounds weighted by the tensions. The screen asks whether any t̄ in
-//! the bounds (widened by the tolerance) meets that band: an LP, solved exactly by the
-//! feasibility crate's Seidel LP. Only an infeasible LP, relaxed by [`RELAX`], rejects.
+//! |R b − R0 b| = 2 sin(θ/2)|b| =: δ ≤ δ_max, and the cable vector x with it; for ℓ0 > δ the
+//! direction turns by at most asin(δ/ℓ0) (the tangent from the origin to the ball of radius
+//! δ about x). Every component of every cable column [u ; r × u] then moves by a bound of
+//! its own ([`column_change`]: the change of u along u is second order), and the weight's
+//! moment by 2 sin(θ/2)|c|·|W × e_k| on axis k. So any equilibrium M(R) t̄ + w′(R) = 0 with t̄
+//! in bounds satisfies |M(R0) t̄ + w′(R0)|_k ≤ β_k, with β_k these bounds weighted by the
+//! tensions (docs/model.md §9). The screen asks whether any t̄ in the bounds (widened by the
+//! tolerance) meets that band: an LP, solved exactly by the feasibility crate's Seidel LP.
+//! Only an infeasible LP, relaxed by [`RELAX`], rejects.
 //!
 //! Certificate pool: most cells' LPs are infeasible, and cells of nearby points of one
 //! arrangement fail for the same reason. When an LP fails, the constraints its recursion
@@ -68,8 +70,8 @@ const LO_ID: usize = 16;
 const HI_ID: usize = 24;
 
 /// The data of one cell's screen LP, in its non-dimensional units: the box lo ≤ t̄ ≤ hi and
-/// the rows σ(M_r t̄ + w_r) − E_r t̄ ≤ b0_r for σ = ±1, r = 1..6 (E_r = `e[0]` for the force
-/// rows, `e[1]` for the moment rows).
+/// the rows σ(M_r t̄ + w_r) − E_r t̄ ≤ b0_r for σ = ±1, r = 1..6 (E_r = `e[r]`, per effective
+/// cable: the bound on how much its column's row r moves over the cell).
 #[derive(Debug, Clone, Copy, Default)]
 pub struct CellBand {
     n: usize,
@@ -78,7 +80,7 @@ pub struct CellBand {
     w: Vector6<f64>,
     lo: [f64; MAXD],
     hi: [f64; MAXD],
-    e: [[f64; MAXD]; 2],
+    e: [[f64; MAXD]; 6],
     b0: [f64; 6],
     /// The factor each row was scaled by when pushed (its id's entry).
     f: [f64; 12],
@@ -95,7 +97,7 @@ impl CellBand {
             let mut c = 0.0;
             let col = &self.m[k];
             for r in 0..6 {
-                c += lambda[r] * col[r] - lambda[r].abs() * self.e[r / 3][k];
+                c += lambda[r] * col[r] - lambda[r].abs() * self.e[r][k];
             }
             let v = (c * self.lo[k]).min(c * self.hi[k]);
             h += v;
@@ -182,40 +184,46 @@ impl Screen {
         let Some(pose) = Pose::new(s, p, center) else {
             return false;
         };
-        let (mut ef, mut em) = ([0.0; MAX_CABLES], [0.0; MAX_CABLES]);
+        // Per cable j and world axis k: bounds on |Δu_k| (force rows) and |Δ(r × u)_k|
+        // (moment rows, in m) over the cell ([`column_change`]).
+        let mut ecol = [[0.0; 6]; MAX_CABLES];
         for j in 0..s.n {
-            let b = s.anchor[j].norm();
-            let delta = chord * b;
+            let delta = chord * s.anchor[j].norm();
             let l0 = pose.len[j];
             if !(delta < l0) {
                 return false;
             }
-            let eu = 2.0 * delta / l0;
-            ef[j] = eu;
-            em[j] = delta + b * eu;
+            ecol[j] = column_change(&pose.u[j], &pose.r[j], delta / l0, delta);
         }
         let inv_f = 1.0 / s.force;
         let inv_fl = inv_f / s.length;
         // e0: the parts of the bound that do not scale with t̄ (gravity moment, the fixed
-        // strand differences), scaled like the pose.
-        let mut e0f = 0.0;
-        let mut e0m = chord * s.com.norm() * s.weight.norm();
-        // Per effective cable: force and moment bounds of its column change.
-        let (mut kf, mut km) = ([0.0; MAXD], [0.0; MAXD]);
+        // strand differences), in N and N·m. The weight W's moment (R c) × W changes by
+        // Δ(Rc) × W with |Δ(Rc)| ≤ chord·|c|: component k at most chord·|c|·|W × e_k|.
+        let mut e0 = [0.0; 6];
+        let cw = chord * s.com.norm();
+        for k in 0..3 {
+            let w2 = s.weight.norm_squared() - s.weight[k] * s.weight[k];
+            e0[3 + k] = cw * w2.max(0.0).sqrt();
+        }
+        // Per effective cable: the row bounds of its column change (scaled: moment rows
+        // divided by L).
+        let mut e = [[0.0; MAXD]; 6];
         lp.d = s.n_eff;
         lp.m = 0;
         lp.nobj = 0;
         for k in 0..s.n_eff {
-            let (f, m) = if k < s.n_loops {
+            let mut ek = [0.0; 6];
+            if k < s.n_loops {
                 let (a, b) = (2 * k, 2 * k + 1);
                 let half = s.diff[k].abs() / 2.0;
-                e0f += half * (ef[a] + ef[b]);
-                e0m += half * (em[a] + em[b]);
-                (ef[a] + ef[b], em[a] + em[b])
+                for r in 0..6 {
+                    ek[r] = ecol[a][r] + ecol[b][r];
+                    e0[r] += half * ek[r];
+                }
             } else {
-                let j = 2 * s.n_loops + (k - s.n_loops);
-                (ef[j], em[j])
-            };
+                ek = ecol[2 * s.n_loops + (k - s.n_loops)];
+            }
             let lo = (s.lo[k] - tol) * inv_f - RELAX;
             let hi = (s.hi[k] + tol) * inv_f + RELAX;
             if !(lo <= hi) {
@@ -225,14 +233,16 @@ impl Screen {
             lp.hi[k] = hi;
             lp.lo_id[k] = (LO_ID + k) as u16;
             lp.hi_id[k] = (HI_ID + k) as u16;
-            kf[k] = f;
-            km[k] = m / s.length;
             // |t̄| ≤ t̄ + 2 max(0, −lo): a negative lower bound adds a constant.
-            let neg = 2.0 * (-lo).max(0.0);
-            e0f += f * neg * s.force;
-            e0m += m * neg * s.force;
+            let neg = 2.0 * (-lo).max(0.0) * s.force;
+            for r in 0..6 {
+                e[r][k] = if r < 3 { ek[r] } else { ek[r] / s.length };
+                e0[r] += ek[r] * neg;
+            }
         }
-        let e0 = [e0f * inv_f, e0m * inv_fl];
+        for (r, v) in e0.iter_mut().enumerate() {
+            *v *= if r < 3 { inv_f } else { inv_fl };
+        }
         band.n = s.n_eff;
         band.eps = lp.eps;
         for k in 0..s.n_eff {
@@ -241,15 +251,14 @@ impl Screen {
         band.w = pose.w;
         band.lo = lp.lo;
         band.hi = lp.hi;
-        band.e = [kf, km];
+        band.e = e;
         let mut a = [0.0; MAXD];
         for r in 0..6 {
-            let e = if r < 3 { &kf } else { &km };
-            let b0 = e0[r / 3] * (1.0 + 1e-9) + RELAX;
+            let b0 = e0[r] * (1.0 + 1e-9) + RELAX;
             band.b0[r] = b0;
             for sign in [1.0, -1.0] {
                 for k in 0..s.n_eff {
-                    a[k] = sign * band.m[k][r] - e[k];
+                    a[k] = sign * band.m[k][r] - e[r][k];
                 }
                 let id = 2 * r + (sign < 0.0) as usize;
                 band.f[id] = lp.push(&a, b0 - sign * pose.w[r], id as u16);
@@ -585,6 +594,41 @@ pub(crate) fn children(c: &Vector3<f64>, q: f64) -> [Vector3<f64>; 8] {
     })
 }
 
+/// The largest distance between the unit vectors x/|x| and y/|y| when |y − x| ≤ s|x|, s < 1:
+/// the angle between them is at most asin s (y on the tangent cone), so the distance is at
+/// most 2 sin(asin(s)/2) = √(2 − 2√(1 − s²)) = s·√(2/(1 + √(1 − s²))), evaluated in the
+/// last, cancellation-free form and widened by 10⁻¹² against its rounding (≤ s·1.0014 for
+/// s ≤ 0.1, where the triangle bound gave 2s).
+pub(crate) fn direction_chord(s: f64) -> f64 {
+    s * (2.0 / (1.0 + (1.0 - s * s).sqrt())).sqrt() * (1.0 + 1e-12)
+}
+
+/// Bounds, per world axis k, on how much a cable's plate column [u ; r × u] changes when its
+/// anchor r = R b moves by at most `delta` (m) and, with it, the cable vector x (length ℓ):
+/// `s` = δ/ℓ < 1. The direction turns by α ≤ asin s, so u' = cos α'·u + sin α'·w with
+/// α' ≤ α and w a unit vector ⊥ u: |Δu_k| ≤ s·√(1 − u_k²) + (1 − cos α)|u_k| (the change
+/// along u is second order: a vertical cable's vertical component barely moves). The arm part
+/// Δ(r × u) = Δr × u' + r × Δu: |(Δr × u')_k| ≤ δ·|u' × e_k| ≤ δ·min(1, √(1 − u_k²) + ε)
+/// with ε = [`direction_chord`]`(s)` ≥ |Δu|, and |(r × Δu)_k| is at most
+/// (1 − cos α)|(r × u)_k| plus s·|e_k × r|. Entries 0–2 force rows, 3–5 moment rows (m); widened by 10⁻¹² against
+/// their rounding.
+pub(crate) fn column_change(u: &Vector3<f64>, r: &Vector3<f64>, s: f64, delta: f64) -> [f64; 6] {
+    let cos = (1.0 - s * s).sqrt();
+    let one_minus_cos = s * s / (1.0 + cos);
+    let eps = direction_chord(s);
+    let ru = r.cross(u);
+    let r2 = r.norm_squared();
+    let mut e = [0.0; 6];
+    for k in 0..3 {
+        let perp = (1.0 - u[k] * u[k]).max(0.0).sqrt();
+        e[k] = (s * perp + one_minus_cos * u[k].abs()) * (1.0 + 1e-12);
+        let arm = (r2 - r[k] * r[k]).max(0.0).sqrt();
+        e[3 + k] =
+            (delta * (perp + eps).min(1.0) + one_minus_cos * ru[k].abs() + s * arm) * (1.0 + 1e-12);
+    }
+    e
+}
+
 /// The chord a cube of half side `h` is screened with: its circumradius, widened by 1e-9
 /// (the branch and bounds and [`Screen::holds_chain`] must screen the same cells alike).
 pub(crate) fn cube_chord(h: f64) -> f64 {
@@ -594,4 +638,170 @@ pub(crate) fn cube_chord(h: f64) -> f64 {
 /// The distance from the origin to the cube of half side `h` at `c` (the least tilt in it).
 pub(crate) fn nearest_distance(c: &Vector3<f64>, h: f64) -> f64 {
     c.map(|x| (x.abs() - h).max(0.0)).norm()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::pose::exp_so3;
+    use cablespace_model::Robot;
+    use cablespace_model::rng::Rng;
+
+    fn unit(rng: &mut Rng) -> Vector3<f64> {
+        loop {
+            let v = Vector3::new(rng.unit(), rng.unit(), rng.unit()) * 2.0 - Vector3::repeat(1.0);
+            let n = v.norm();
+            if n > 0.1 && n <= 1.0 {
+                return v / n;
+            }
+        }
+    }
+
+    /// The direction bound is sound and tight: a cable vector moved by at most s·ℓ turns its
+    /// unit vector by at most `direction_chord(s)`, and a move on the tangent cone reaches it.
+    #[test]
+    fn the_direction_chord_is_sound_and_tight() {
+        let mut rng = Rng::new(3);
+        for _ in 0..20_000 {
+            let s = rng.unit() * 0.9;
+            let x = unit(&mut rng) * (0.5 + rng.unit() * 3.0);
+            let d = unit(&mut rng) * (s * x.norm() * rng.unit().sqrt());
+            let moved = (x + d).normalize() - x.normalize();
+            assert!(
+                moved.norm() <= direction_chord(s),
+                "s {s}, moved {}",
+                moved.norm()
+            );
+        }
+        // The tangent move: y ⊥ (y − x), |y − x| = s|x|.
+        let s = 0.3f64;
+        let x = Vector3::new(0.0, 0.0, 2.0);
+        let angle = s.asin();
+        let y = Vector3::new(angle.sin(), 0.0, angle.cos()) * (2.0 * angle.cos());
+        assert!(((y - x).norm() - s * 2.0).abs() < 1e-12);
+        let moved = (y.normalize() - x.normalize()).norm();
+        assert!(moved > direction_chord(s) * (1.0 - 1e-9), "{moved}");
+        // Half the triangle bound 2s for small s.
+        assert!(direction_chord(0.1) < 0.1 * 1.0015);
+    }
+
+    /// `column_change` bounds every component of a cable column's change [Δu ; Δ(r × u)] when
+    /// the anchor moves by at most δ: random cables and moves, many on the bound's edge
+    /// (|Δr| = δ), including nearly vertical and nearly horizontal cables.
+    #[test]
+    fn the_column_change_bounds_every_component() {
+        let mut rng = Rng::new(5);
+        let mut worst = [0.0f64; 6];
+        for i in 0..50_000 {
+            let mut u = unit(&mut rng);
+            if i % 4 == 0 {
+                u = (u * 0.02 + Vector3::z()).normalize();
+            } else if i % 4 == 1 {
+                u.z *= 0.01;
+                u = u.normalize();
+            }
+            let len = 0.3 + rng.unit() * 3.0;
+            let r = unit(&mut rng) * (0.02 + rng.unit() * 0.3);
+            let delta = len * rng.unit() * 0.5;
+            let step = if i % 2 == 0 { 1.0 } else { rng.unit() };
+            let dr = unit(&mut rng) * (delta * step);
+            let x = u * len;
+            let (r1, u1) = (r + dr, (x - dr).normalize());
+            let before = [u, r.cross(&u)];
+            let after = [u1, r1.cross(&u1)];
+            let e = column_change(&u, &r, delta / len, delta);
+            for k in 0..6 {
+                let change = (after[k / 3][k % 3] - before[k / 3][k % 3]).abs();
+                assert!(
+                    change <= e[k],
+                    "case {i} row {k}: change {change} > bound {}",
+                    e[k]
+                );
+                if e[k] > 0.0 {
+                    worst[k] = worst[k].max(change / e[k]);
+                }
+            }
+        }
+        // Not vacuous: the bounds are approached on every row.
+        assert!(worst.iter().all(|&w| w > 0.5), "{worst:?}");
+    }
+
+    /// A cell's band holds every orientation in it: for random arrangements, points, cubes
+    /// and orientations φ in the cube (half of them its corners), every effective column
+    /// changes from the cube's centre by at most its row bounds E (|M(φ) − M(φ_c)|_rk ≤
+    /// E_rk) and w′ by at most e0 (|w′(φ) − w′(φ_c)|_r ≤ b0_r): the screen's soundness, row
+    /// by row and column by column. The bounds are approached (not vacuous).
+    #[test]
+    fn a_cells_band_holds_every_orientation_in_it() {
+        let robot = Robot::preset("ls2n-psw").unwrap();
+        let total = robot.arrangements().count();
+        let mut rng = Rng::new(11);
+        let mut lp = Lp::new();
+        let mut band = CellBand::default();
+        let theta = 10f64.to_radians();
+        let (mut checked, mut worst_col, mut worst_w) = (0, [0.0f64; 6], [0.0f64; 6]);
+        let corner = |rng: &mut Rng, i: usize| {
+            Vector3::from_fn(|_, _| {
+                let x = rng.unit() * 2.0 - 1.0;
+                if i % 2 == 0 { x.signum() } else { x }
+            })
+        };
+        for _ in 0..40 {
+            let arr = robot.arrangement(rng.below(total)).unwrap();
+            let s = Setup::new(&robot, &arr).unwrap();
+            for _ in 0..20 {
+                let p = robot
+                    .workspace
+                    .grid
+                    .point(rng.below(robot.workspace.grid.len() as u64) as usize);
+                let h = theta / 3.0 / (1u64 << rng.below(3)) as f64;
+                let c = corner(&mut rng, 1) * theta;
+                if !Screen::build(&mut lp, &s, &p, 1e-5, &c, cube_chord(h), &mut band) {
+                    continue;
+                }
+                let Some(p0) = Pose::new(&s, &p, &c) else {
+                    continue;
+                };
+                for i in 0..20 {
+                    let off = corner(&mut rng, i) * h;
+                    let Some(p1) = Pose::new(&s, &p, &(c + off)) else {
+                        continue;
+                    };
+                    // The chord bound itself: ‖exp(φ) − exp(φ_c)‖₂ ≤ |φ − φ_c|.
+                    let q = (exp_so3(&(c + off)) - exp_so3(&c))
+                        .svd(false, false)
+                        .singular_values
+                        .max();
+                    assert!(q <= off.norm() * (1.0 + 1e-12), "{q} > {}", off.norm());
+                    for r in 0..6 {
+                        for k in 0..s.n_eff {
+                            let change = (p1.column(k)[r] - p0.column(k)[r]).abs();
+                            assert!(
+                                change <= band.e[r][k],
+                                "{} row {r} column {k}: {change} > {}",
+                                arr.id,
+                                band.e[r][k]
+                            );
+                            worst_col[r] = worst_col[r].max(change / band.e[r][k]);
+                        }
+                        let change = (p1.w[r] - p0.w[r]).abs();
+                        assert!(
+                            change <= band.b0[r],
+                            "{} row {r} of w′: {change} > {}",
+                            arr.id,
+                            band.b0[r]
+                        );
+                        worst_w[r] = worst_w[r].max(change / band.b0[r]);
+                    }
+                    checked += 1;
+                }
+            }
+        }
+        assert!(checked > 5_000, "only {checked} orientations checked");
+        println!("worst ratios: columns {worst_col:?}, w′ {worst_w:?}");
+        assert!(worst_col.iter().all(|&w| w > 0.5), "{worst_col:?}");
+        // The weight is vertical and the built-in wrist has no external moment: only the
+        // horizontal moment rows of w′ move.
+        assert!(worst_w[3] > 0.5 && worst_w[4] > 0.5, "{worst_w:?}");
+    }
 }
