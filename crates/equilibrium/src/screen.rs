@@ -61,7 +61,14 @@ pub struct Screen {
     n_pool: usize,
     /// The exits and anchors of the setup the pool belongs to.
     key: [(Vector3<f64>, Vector3<f64>); crate::setup::MAX_CABLES],
+    /// The order the LP's 12 rows are pushed in (their ids): the rows of the last failed
+    /// LPs' conflicts first (move to front), so that Seidel's recursion meets them early.
+    /// Reset with the pool, so a verdict depends only on the arrangement's own points.
+    order: [u8; 12],
 }
+
+/// The rows in their natural order.
+const IDENTITY: [u8; 12] = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11];
 
 /// Certificates kept per arrangement.
 const POOL: usize = 16;
@@ -160,6 +167,7 @@ impl Screen {
             pool: [Vector6::zeros(); POOL],
             n_pool: 0,
             key: [(Vector3::zeros(), Vector3::zeros()); crate::setup::MAX_CABLES],
+            order: IDENTITY,
         }
     }
 
@@ -177,6 +185,21 @@ impl Screen {
         center: &Vector3<f64>,
         chord: f64,
         band: &mut CellBand,
+    ) -> bool {
+        Screen::build_ordered(lp, s, p, tol, center, chord, band, &IDENTITY)
+    }
+
+    /// [`Screen::build`] with the rows pushed in `order` (row ids 2r + (σ < 0)).
+    #[allow(clippy::too_many_arguments)]
+    fn build_ordered(
+        lp: &mut Lp,
+        s: &Setup,
+        p: &Vector3<f64>,
+        tol: f64,
+        center: &Vector3<f64>,
+        chord: f64,
+        band: &mut CellBand,
+        order: &[u8; 12],
     ) -> bool {
         if s.n_eff > MAXD || 12 > MAXROWS {
             return false;
@@ -252,17 +275,17 @@ impl Screen {
         band.lo = lp.lo;
         band.hi = lp.hi;
         band.e = e;
-        let mut a = [0.0; MAXD];
         for r in 0..6 {
-            let b0 = e0[r] * (1.0 + 1e-9) + RELAX;
-            band.b0[r] = b0;
-            for sign in [1.0, -1.0] {
-                for k in 0..s.n_eff {
-                    a[k] = sign * band.m[k][r] - e[r][k];
-                }
-                let id = 2 * r + (sign < 0.0) as usize;
-                band.f[id] = lp.push(&a, b0 - sign * pose.w[r], id as u16);
+            band.b0[r] = e0[r] * (1.0 + 1e-9) + RELAX;
+        }
+        let mut a = [0.0; MAXD];
+        for &id in order {
+            let id = id as usize;
+            let (r, sign) = (id / 2, if id % 2 == 0 { 1.0 } else { -1.0 });
+            for k in 0..s.n_eff {
+                a[k] = sign * band.m[k][r] - e[r][k];
             }
+            band.f[id] = lp.push(&a, band.b0[r] - sign * pose.w[r], id as u16);
         }
         true
     }
@@ -431,7 +454,16 @@ impl Screen {
         chord: f64,
     ) -> bool {
         self.lps += 1;
-        if !Screen::build(&mut self.lp, s, p, tol, center, chord, &mut self.band) {
+        if !Screen::build_ordered(
+            &mut self.lp,
+            s,
+            p,
+            tol,
+            center,
+            chord,
+            &mut self.band,
+            &self.order,
+        ) {
             return false;
         }
         if self.certified() {
@@ -442,6 +474,13 @@ impl Screen {
         let feasible = self.lp.solve(&mut x, &mut basis);
         if !feasible && self.pooling {
             self.learn();
+            // The conflict's rows to the front, in the order the recursion found them.
+            let lp = &self.lp;
+            for &id in lp.conflict[..lp.n_conflict].iter().rev() {
+                if let Some(i) = self.order.iter().position(|&o| o as u16 == id) {
+                    self.order[..=i].rotate_right(1);
+                }
+            }
         }
         !feasible
     }
@@ -463,6 +502,7 @@ impl Screen {
         if !same {
             self.n_pool = 0;
             self.last_stop = None;
+            self.order = IDENTITY;
         }
     }
 
@@ -499,7 +539,9 @@ impl Screen {
         for (i, &id) in lp.conflict[..n].iter().enumerate() {
             let id = id as usize;
             if id < 12 {
-                let row = &lp.rows()[id];
+                let Some(row) = lp.rows()[..lp.m].iter().find(|r| r.id as usize == id) else {
+                    return;
+                };
                 a[i][..d].copy_from_slice(&row.a[..d]);
                 b[i] = row.b;
             } else if (LO_ID..LO_ID + d).contains(&id) {

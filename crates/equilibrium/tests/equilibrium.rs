@@ -165,8 +165,9 @@ fn the_screen_never_rejects_a_point_the_reference_finds() {
 }
 
 /// The certificate pool saves LPs without changing a verdict: a screen that pools the
-/// Farkas certificates of its failed LPs (across the points of an arrangement) rejects
-/// exactly the balls and cells that a screen solving every LP rejects, over whole grids of
+/// Farkas certificates of its failed LPs (across the points of an arrangement), and pushes
+/// the rows of their conflicts first into its next LPs, rejects exactly the balls and cells
+/// that a screen solving every LP in the rows' natural order rejects, over whole grids of
 /// random arrangements, and the pool does reject cells.
 #[test]
 fn pooled_certificates_reject_exactly_what_the_lp_rejects() {
