@@ -281,7 +281,7 @@ impl Screen {
         let mut a = [0.0; MAXD];
         for &id in order {
             let id = id as usize;
-            let (r, sign) = (id / 2, if id % 2 == 0 { 1.0 } else { -1.0 });
+            let (r, sign) = (id / 2, if id.is_multiple_of(2) { 1.0 } else { -1.0 });
             for k in 0..s.n_eff {
                 a[k] = sign * band.m[k][r] - e[r][k];
             }
