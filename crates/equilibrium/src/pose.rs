@@ -6,7 +6,7 @@
 //! ([`Setup::length`]). The verdicts then do not depend on the units of the config.
 
 use crate::setup::{MAX_CABLES, Setup};
-use nalgebra::{Matrix3, Matrix6, SMatrix, Vector3, Vector5, Vector6};
+use nalgebra::{Matrix3, SMatrix, Vector3, Vector5, Vector6};
 
 /// |g| / (Hadamard bound) below which the sign of g is rounding noise: the orientation is
 /// examined as a possible equilibrium instead.
@@ -251,10 +251,62 @@ impl Pose {
 
 /// det[m | w].
 fn det(m: &Matrix6x5, w: &Vector6<f64>) -> f64 {
-    let mut a = Matrix6::zeros();
-    a.fixed_view_mut::<6, 5>(0, 0).copy_from(m);
-    a.set_column(5, w);
-    a.determinant()
+    let mut a = [[0.0; 6]; 6];
+    for k in 0..5 {
+        for r in 0..6 {
+            a[k][r] = m[(r, k)];
+        }
+    }
+    a[5] = [w[0], w[1], w[2], w[3], w[4], w[5]];
+    det6(&mut a)
+}
+
+/// The determinant of the 6×6 matrix with columns `a` (destroyed): LU with partial (row)
+/// pivoting on plain arrays, the same operations in the same order as nalgebra's
+/// `LU::new(..).determinant()` (the first largest |entry| of the column as pivot, a zero
+/// column skipped, the multipliers scaled by 1/pivot, each update y = (−p)·c + y, the
+/// diagonal multiplied in order, then the permutation's sign), so the value is the same bit
+/// for bit (tested), without nalgebra's generic views.
+pub(crate) fn det6(a: &mut [[f64; 6]; 6]) -> f64 {
+    let mut odd = false;
+    for i in 0..6 {
+        let (mut piv, mut best) = (i, a[i][i].abs());
+        for r in i + 1..6 {
+            let v = a[i][r].abs();
+            if v > best {
+                (piv, best) = (r, v);
+            }
+        }
+        let diag = a[i][piv];
+        if diag == 0.0 {
+            continue;
+        }
+        if piv != i {
+            odd = !odd;
+            for col in a[i..].iter_mut() {
+                col.swap(i, piv);
+            }
+        }
+        let inv = 1.0 / diag;
+        for r in i + 1..6 {
+            a[i][r] *= inv;
+        }
+        let c = a[i];
+        for col in a[i + 1..].iter_mut() {
+            let p = col[i];
+            for r in i + 1..6 {
+                col[r] = -p * c[r] + col[r];
+            }
+        }
+    }
+    let mut res = 1.0;
+    for (i, col) in a.iter().enumerate() {
+        res *= col[i];
+    }
+    // As nalgebra: times the permutation's sign (−1.0 · NaN keeps the NaN's bits on x86,
+    // where a negation would flip its sign).
+    #[allow(clippy::neg_multiply)]
+    if odd { res * -1.0 } else { res }
 }
 
 /// det[m | w] divided by the product of the column norms (see [`Pose::g_normalised`]).
@@ -314,4 +366,60 @@ fn effective(
         }
     }
     w
+}
+
+#[cfg(test)]
+mod tests {
+    use super::det6;
+    use cablespace_model::rng::Rng;
+    use nalgebra::Matrix6;
+
+    /// `det6` is nalgebra's LU determinant bit for bit: random matrices of mixed magnitudes,
+    /// with repeated entries (pivot ties), zero columns and rows, a singular one, infinities
+    /// and NaNs.
+    #[test]
+    fn det6_is_nalgebras_determinant_bit_for_bit() {
+        let mut rng = Rng::new(17);
+        for case in 0..200_000 {
+            let mut m = Matrix6::from_fn(|_, _| {
+                let x = rng.unit() * 2.0 - 1.0;
+                match case % 5 {
+                    0 => x,
+                    1 => x * 10f64.powi((rng.below(30) as i32) - 15),
+                    2 => (x * 4.0).round() / 4.0,
+                    3 => {
+                        if rng.below(3) == 0 {
+                            0.0
+                        } else {
+                            x
+                        }
+                    }
+                    _ => x * 1e-3,
+                }
+            });
+            match case % 97 {
+                1 => m.set_column(rng.below(6) as usize, &nalgebra::Vector6::zeros()),
+                2 => m.set_row(rng.below(6) as usize, &nalgebra::RowVector6::zeros()),
+                3 => {
+                    let c = m.column(0).into_owned();
+                    m.set_column(3, &(c * 2.0));
+                }
+                4 => m[(rng.below(6) as usize, rng.below(6) as usize)] = f64::INFINITY,
+                5 => m[(rng.below(6) as usize, rng.below(6) as usize)] = f64::NAN,
+                _ => {}
+            }
+            let mut a = [[0.0; 6]; 6];
+            for k in 0..6 {
+                for r in 0..6 {
+                    a[k][r] = m[(r, k)];
+                }
+            }
+            let ours = det6(&mut a);
+            let theirs = m.determinant();
+            assert!(
+                ours.to_bits() == theirs.to_bits() || (ours.is_nan() && theirs.is_nan()),
+                "case {case}: {ours:e} vs {theirs:e}\n{m}"
+            );
+        }
+    }
 }
