@@ -295,7 +295,7 @@ pub(crate) fn det6(a: &mut [[f64; 6]; 6]) -> f64 {
         for col in a[i + 1..].iter_mut() {
             let p = col[i];
             for r in i + 1..6 {
-                col[r] = -p * c[r] + col[r];
+                col[r] += -p * c[r];
             }
         }
     }
