@@ -785,7 +785,7 @@ mod tests {
         let corner = |rng: &mut Rng, i: usize| {
             Vector3::from_fn(|_, _| {
                 let x = rng.unit() * 2.0 - 1.0;
-                if i % 2 == 0 { x.signum() } else { x }
+                if i.is_multiple_of(2) { x.signum() } else { x }
             })
         };
         for _ in 0..40 {
