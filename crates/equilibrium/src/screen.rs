@@ -6,7 +6,7 @@
 //! |R b − R0 b| = 2 sin(θ/2)|b| =: δ ≤ δ_max, and the cable vector x with it; for ℓ0 > δ the
 //! direction turns by at most asin(δ/ℓ0) (the tangent from the origin to the ball of radius
 //! δ about x). Every component of every cable column [u ; r × u] then moves by a bound of
-//! its own ([`column_change`]: the change of u along u is second order), and the weight's
+//! its own (`column_change`: the change of u along u is second order), and the weight's
 //! moment by 2 sin(θ/2)|c|·|W × e_k| on axis k. So any equilibrium M(R) t̄ + w′(R) = 0 with t̄
 //! in bounds satisfies |M(R0) t̄ + w′(R0)|_k ≤ β_k, with β_k these bounds weighted by the
 //! tensions (docs/model.md §9). The screen asks whether any t̄ in the bounds (widened by the
@@ -67,8 +67,8 @@ pub struct Screen {
     order: [u8; 12],
 }
 
-/// The rows in their natural order.
-const IDENTITY: [u8; 12] = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11];
+/// The screen LP's rows in their natural order.
+pub const IDENTITY: [u8; 12] = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11];
 
 /// Certificates kept per arrangement.
 const POOL: usize = 16;
@@ -176,22 +176,10 @@ impl Screen {
     /// by `tol` and [`RELAX`]), rows ±(M0 t̄ + w0′) − E|t̄| ≤ e0 (widened by [`RELAX`]).
     /// `false` when it cannot be built (a cable shorter than the anchor displacement, or
     /// more than [`MAXD`] effective cables): then nothing is proved. The LP's data also go to
-    /// `band`, for [`CellBand::certifies`].
-    pub fn build(
-        lp: &mut Lp,
-        s: &Setup,
-        p: &Vector3<f64>,
-        tol: f64,
-        center: &Vector3<f64>,
-        chord: f64,
-        band: &mut CellBand,
-    ) -> bool {
-        Screen::build_ordered(lp, s, p, tol, center, chord, band, &IDENTITY)
-    }
-
-    /// [`Screen::build`] with the rows pushed in `order` (row ids 2r + (σ < 0)).
+    /// `band`, for [`CellBand::certifies`]. The rows are pushed in `order` (row ids
+    /// 2r + (σ < 0); [`IDENTITY`] is their natural order).
     #[allow(clippy::too_many_arguments)]
-    fn build_ordered(
+    pub fn build(
         lp: &mut Lp,
         s: &Setup,
         p: &Vector3<f64>,
@@ -454,7 +442,7 @@ impl Screen {
         chord: f64,
     ) -> bool {
         self.lps += 1;
-        if !Screen::build_ordered(
+        if !Screen::build(
             &mut self.lp,
             s,
             p,
@@ -798,7 +786,16 @@ mod tests {
                     .point(rng.below(robot.workspace.grid.len() as u64) as usize);
                 let h = theta / 3.0 / (1u64 << rng.below(3)) as f64;
                 let c = corner(&mut rng, 1) * theta;
-                if !Screen::build(&mut lp, &s, &p, 1e-5, &c, cube_chord(h), &mut band) {
+                if !Screen::build(
+                    &mut lp,
+                    &s,
+                    &p,
+                    1e-5,
+                    &c,
+                    cube_chord(h),
+                    &mut band,
+                    &IDENTITY,
+                ) {
                     continue;
                 }
                 let Some(p0) = Pose::new(&s, &p, &c) else {
