@@ -99,6 +99,12 @@ pub(crate) struct Rays<'a> {
     pub g0: f64,
     /// Evaluations of g so far.
     pub evals: u64,
+    /// When not empty: cubes (centre, half side) outside of which no admissible
+    /// equilibrium lies within the ball ([`crate::screen::Screen::uncertain_cells`]); the
+    /// parts of a ray outside them are not sampled.
+    pub cubes: &'a [(Vector3<f64>, f64)],
+    /// The parameter intervals of the current ray inside those cubes (scratch).
+    spans: Vec<(f64, f64)>,
 }
 
 impl<'a> Rays<'a> {
@@ -110,7 +116,47 @@ impl<'a> Rays<'a> {
             tol,
             g0,
             evals: 1,
+            cubes: &[],
+            spans: Vec::new(),
         }
+    }
+
+    /// The same rays, sampled only inside `cubes` (every admissible equilibrium within the
+    /// ball lies in one of them; empty: everywhere).
+    pub fn within(mut self, cubes: &'a [(Vector3<f64>, f64)]) -> Rays<'a> {
+        self.cubes = cubes;
+        self
+    }
+
+    /// The intervals of t ∈ [0, r_max] where t·n lies in a cube of `cubes` (closed cubes,
+    /// widened by 10⁻⁹ of their half side against rounding).
+    fn spans_of(&mut self, n: &Vector3<f64>, r_max: f64) {
+        self.spans.clear();
+        for &(c, h) in self.cubes {
+            let h = h * (1.0 + 1e-9);
+            let (mut lo, mut hi) = (0.0f64, r_max);
+            for i in 0..3 {
+                let (a, b) = (c[i] - h, c[i] + h);
+                if n[i].abs() < 1e-300 {
+                    if a > 0.0 || b < 0.0 {
+                        hi = -1.0;
+                    }
+                } else {
+                    let (t0, t1) = (a / n[i], b / n[i]);
+                    lo = lo.max(t0.min(t1));
+                    hi = hi.min(t0.max(t1));
+                }
+            }
+            if lo <= hi {
+                let pad = 1e-12 * r_max;
+                self.spans.push((lo - pad, hi + pad));
+            }
+        }
+    }
+
+    /// Whether the segment [a, b] of the current ray meets a cube (always, without cubes).
+    fn open(&self, a: f64, b: f64) -> bool {
+        self.cubes.is_empty() || self.spans.iter().any(|&(lo, hi)| lo <= b && hi >= a)
     }
 
     fn g(&mut self, phi: &Vector3<f64>) -> f64 {
@@ -170,26 +216,51 @@ impl RayScan for Rays<'_> {
         limit: f64,
         steps: usize,
     ) -> Option<Equilibrium> {
-        let (mut ra, mut ga) = (0.0, self.g0);
+        if !self.cubes.is_empty() {
+            self.spans_of(n, r_max);
+            if self.spans.is_empty() {
+                return None;
+            }
+        }
+        // A sample not taken (its segments outside every cube) is None; taken late, as the
+        // start of a segment that meets a cube, it is examined as it would have been.
+        let (mut ra, mut ga) = (0.0, Some(self.g0));
         for i in 1..=steps {
             if ra >= limit {
                 break;
             }
             let r = r_max * i as f64 / steps as f64;
+            if !self.open(ra, r) {
+                (ra, ga) = (r, None);
+                continue;
+            }
+            let g_a = match ga {
+                Some(g) => g,
+                None => {
+                    let g = self.g(&(n * ra));
+                    if g.is_finite()
+                        && g.abs() < G_NOISE
+                        && let Some(e) = self.admissible_at(&(n * ra))
+                    {
+                        return Some(e);
+                    }
+                    g
+                }
+            };
             let g = self.g(&(n * r));
             if g.is_finite() {
                 if g.abs() < G_NOISE {
                     if let Some(e) = self.admissible_at(&(n * r)) {
                         return Some(e);
                     }
-                } else if ga.is_finite() && ga.abs() >= G_NOISE && (g > 0.0) != (ga > 0.0) {
-                    let root = self.root(n, ra, ga, r, g);
+                } else if g_a.is_finite() && g_a.abs() >= G_NOISE && (g > 0.0) != (g_a > 0.0) {
+                    let root = self.root(n, ra, g_a, r, g);
                     if let Some(e) = self.admissible_at(&(n * root)) {
                         return Some(e);
                     }
                 }
             }
-            (ra, ga) = (r, g);
+            (ra, ga) = (r, Some(g));
         }
         None
     }

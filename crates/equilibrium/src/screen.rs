@@ -49,6 +49,8 @@ pub struct Screen {
     /// tests' reference for the pool).
     pub pooling: bool,
     stack: Vec<(Vector3<f64>, f64, usize)>,
+    /// Scratch for the cubes [`Screen::rejects_cells`] leaves undecided.
+    left: Vec<(Vector3<f64>, f64)>,
     /// The centre of the last-level cube at which [`Screen::rejects_cells`] last stopped
     /// (for this arrangement): a hint for [`Screen::holds_chain`] at the next point.
     pub last_stop: Option<Vector3<f64>>,
@@ -162,6 +164,7 @@ impl Screen {
             certified: 0,
             pooling: true,
             stack: Vec::with_capacity(64),
+            left: Vec::with_capacity(64),
             last_stop: None,
             band: CellBand::default(),
             pool: [Vector6::zeros(); POOL],
@@ -335,9 +338,31 @@ impl Screen {
         depth: usize,
         budget: usize,
     ) -> bool {
+        let mut out = std::mem::take(&mut self.left);
+        let rejected = self.uncertain_cells(s, p, tol, depth, budget, &mut out);
+        self.left = out;
+        rejected
+    }
+
+    /// [`Screen::rejects_cells`], telling where it stopped: `true` when every cube is
+    /// rejected (no admissible orientation lies within θ_max); otherwise `out` (cleared
+    /// first) holds the cube it stopped at (the first of the last level not rejected, or the
+    /// first beyond the budget) and every cube still on its stack (centre, half side).
+    /// Every admissible orientation within θ_max then lies in a cube of `out`: the cubes of
+    /// the tree cover the ball, and the ones screened before are rejected.
+    pub fn uncertain_cells(
+        &mut self,
+        s: &Setup,
+        p: &Vector3<f64>,
+        tol: f64,
+        depth: usize,
+        budget: usize,
+        out: &mut Vec<(Vector3<f64>, f64)>,
+    ) -> bool {
         let theta = s.tilt_max * (1.0 + 1e-9);
         let h0 = theta / 3.0;
         self.stack.clear();
+        out.clear();
         self.begin(s);
         // Popped centre cube first: the likeliest to hold an equilibrium.
         for k in (0..27).filter(|&k| k != 13).chain([13]) {
@@ -346,20 +371,20 @@ impl Screen {
         let mut lps = 0;
         while let Some((c, h, d)) = self.stack.pop() {
             // The cube's nearest point to the origin: skip cubes outside the ball.
-            let near = nearest_distance(&c, h);
-            if near > theta {
+            if nearest_distance(&c, h) > theta {
                 continue;
             }
             lps += 1;
             if lps > budget {
+                self.leave(c, h, theta, out);
                 return false;
             }
-            let rho = cube_chord(h);
-            if self.rejects_cell(s, p, tol, &c, rho) {
+            if self.rejects_cell(s, p, tol, &c, cube_chord(h)) {
                 continue;
             }
             if d == depth {
                 self.last_stop = Some(c);
+                self.leave(c, h, theta, out);
                 return false;
             }
             let q = h / 2.0;
@@ -373,7 +398,19 @@ impl Screen {
                 self.stack.push((kc, q, d + 1));
             }
         }
-        true
+        out.is_empty()
+    }
+
+    /// Where the branch and bound stopped: the cube (`c`, `h`) and the stack's cubes that
+    /// meet the ball of radius `theta`, into `out`.
+    fn leave(&self, c: Vector3<f64>, h: f64, theta: f64, out: &mut Vec<(Vector3<f64>, f64)>) {
+        out.push((c, h));
+        out.extend(
+            self.stack
+                .iter()
+                .filter(|(c, h, _)| nearest_distance(c, *h) <= theta)
+                .map(|&(c, h, _)| (c, h)),
+        );
     }
 
     /// Whether [`Screen::rejects_cells`] with the same `depth` certainly returns `false`,

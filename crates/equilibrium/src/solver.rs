@@ -191,6 +191,8 @@ pub struct FastSolver {
     lp: Lp,
     heap: BinaryHeap<Cube>,
     found: Vec<Equilibrium>,
+    /// The cubes the branch and bound left undecided ([`Screen::uncertain_cells`]).
+    cubes: Vec<(Vector3<f64>, f64)>,
 }
 
 /// Splits of the branch and bound over the tilt ball (cells of side 2θ_max/3/2^depth).
@@ -208,6 +210,7 @@ impl FastSolver {
             lp: Lp::new(),
             heap: BinaryHeap::new(),
             found: Vec::new(),
+            cubes: Vec::new(),
         }
     }
 }
@@ -263,11 +266,13 @@ impl TiltSolver for FastSolver {
                 .screen
                 .last_stop
                 .is_some_and(|h| self.screen.holds_chain(s, p, tol, CELL_DEPTH, &h));
-        // Branch and bound: every cell of the tilt ball rejected proves the point infeasible.
+        // Branch and bound: every cell of the tilt ball rejected proves the point infeasible;
+        // otherwise the scan samples only the cubes it left undecided.
+        self.cubes.clear();
         if !hopeless
             && self
                 .screen
-                .rejects_cells(s, p, tol, CELL_DEPTH, CELL_BUDGET)
+                .uncertain_cells(s, p, tol, CELL_DEPTH, CELL_BUDGET, &mut self.cubes)
         {
             self.stats.screened += 1;
             self.stats.cells += 1;
@@ -275,7 +280,7 @@ impl TiltSolver for FastSolver {
             return Ok(None);
         }
         self.stats.scanned += 1;
-        let mut rays = Rays::new(s, p, tol);
+        let mut rays = Rays::new(s, p, tol).within(&self.cubes);
         let found = scan(&mut rays, self.dirs.of(s), &COARSE_SCAN, s.tilt_max);
         evals += rays.evals;
         let answer = found.map(|e| polish(s, p, tol, e, &mut evals));
@@ -401,5 +406,60 @@ pub fn solver_by_name(name: &str) -> Result<Box<dyn TiltSolver>, EquilibriumErro
             "unknown equilibrium algorithm `{other}` (known: {})",
             SOLVERS.iter().map(|s| s.0).collect::<Vec<_>>().join(", ")
         ))),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use cablespace_model::Robot;
+    use cablespace_model::rng::Rng;
+
+    /// The fallback scan samples only the cubes the branch and bound left undecided
+    /// ([`Screen::uncertain_cells`]), and that changes nothing: on random arrangements,
+    /// wherever the branch and bound proves nothing, the restricted scan returns exactly the
+    /// full scan's answer (equilibria found included), with fewer evaluations of g.
+    #[test]
+    fn the_scan_within_the_undecided_cubes_is_the_full_scan() {
+        let r = Robot::preset("ls2n-psw").unwrap();
+        let mut rng = Rng::new(7);
+        let total = r.arrangements().count();
+        let tol = 1e-5;
+        let dirs = symmetric_directions(COARSE_SCAN.directions, &[Matrix3::identity()]);
+        let mut screen = Screen::new();
+        let mut cubes = Vec::new();
+        let (mut cases, mut found, mut full_evals, mut part_evals) = (0, 0, 0, 0);
+        let mut rest = 0usize;
+        for _ in 0..24 {
+            let arr = r.arrangement(rng.below(total)).unwrap();
+            let s = Setup::new(&r, &arr).unwrap();
+            for i in (0..r.workspace.grid.len()).step_by(3) {
+                let p = r.workspace.grid.point(i);
+                if screen.rejects_ball(&s, &p, tol)
+                    || screen.uncertain_cells(&s, &p, tol, CELL_DEPTH, CELL_BUDGET, &mut cubes)
+                {
+                    continue;
+                }
+                let mut full = Rays::new(&s, &p, tol);
+                let a = scan(&mut full, &dirs, &COARSE_SCAN, s.tilt_max);
+                let mut part = Rays::new(&s, &p, tol).within(&cubes);
+                let b = scan(&mut part, &dirs, &COARSE_SCAN, s.tilt_max);
+                assert_eq!(a, b, "{} at {p:?}", arr.id);
+                cases += 1;
+                found += a.is_some() as u32;
+                full_evals += full.evals;
+                part_evals += part.evals;
+                rest += cubes.len();
+            }
+        }
+        println!(
+            "{cases} scans ({found} found an equilibrium), {rest} cubes left; g evaluations \
+             {full_evals} full, {part_evals} restricted"
+        );
+        assert!(cases > 100 && found > 10, "{cases} scans, {found} found");
+        assert!(
+            part_evals * 10 < full_evals * 9,
+            "{part_evals} vs {full_evals}"
+        );
     }
 }
