@@ -291,8 +291,11 @@ pub(crate) fn det6(a: &mut [[f64; 6]; 6]) -> f64 {
         for r in i + 1..6 {
             a[i][r] *= inv;
         }
-        let c = a[i];
-        for col in a[i + 1..].iter_mut() {
+        // The pivot column borrowed, not copied (a copy per step cost a quarter of this
+        // function in store forwarding).
+        let (head, tail) = a.split_at_mut(i + 1);
+        let c = &head[i];
+        for col in tail.iter_mut() {
             let p = col[i];
             for r in i + 1..6 {
                 col[r] += -p * c[r];
