@@ -103,8 +103,9 @@ pub(crate) struct Rays<'a> {
     /// equilibrium lies within the ball ([`crate::screen::Screen::uncertain_cells`]); the
     /// parts of a ray outside them are not sampled.
     pub cubes: &'a [(Vector3<f64>, f64)],
-    /// The parameter intervals of the current ray inside those cubes (scratch).
-    spans: Vec<(f64, f64)>,
+    /// The parameter intervals of the current ray inside those cubes (scratch, lent by the
+    /// caller through [`Rays::within`] so that a scan allocates nothing).
+    pub spans: Vec<(f64, f64)>,
 }
 
 impl<'a> Rays<'a> {
@@ -122,9 +123,11 @@ impl<'a> Rays<'a> {
     }
 
     /// The same rays, sampled only inside `cubes` (every admissible equilibrium within the
-    /// ball lies in one of them; empty: everywhere).
-    pub fn within(mut self, cubes: &'a [(Vector3<f64>, f64)]) -> Rays<'a> {
+    /// ball lies in one of them; empty: everywhere), with `spans` as scratch (take it back
+    /// from [`Rays::spans`] after the scan).
+    pub fn within(mut self, cubes: &'a [(Vector3<f64>, f64)], spans: Vec<(f64, f64)>) -> Rays<'a> {
         self.cubes = cubes;
+        self.spans = spans;
         self
     }
 

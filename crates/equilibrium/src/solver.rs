@@ -193,6 +193,8 @@ pub struct FastSolver {
     found: Vec<Equilibrium>,
     /// The cubes the branch and bound left undecided ([`Screen::uncertain_cells`]).
     cubes: Vec<(Vector3<f64>, f64)>,
+    /// Scratch of the restricted scan ([`Rays::within`]).
+    spans: Vec<(f64, f64)>,
 }
 
 /// Splits of the branch and bound over the tilt ball (cells of side 2θ_max/3/2^depth).
@@ -211,6 +213,7 @@ impl FastSolver {
             heap: BinaryHeap::new(),
             found: Vec::new(),
             cubes: Vec::new(),
+            spans: Vec::new(),
         }
     }
 }
@@ -280,9 +283,11 @@ impl TiltSolver for FastSolver {
             return Ok(None);
         }
         self.stats.scanned += 1;
-        let mut rays = Rays::new(s, p, tol).within(&self.cubes);
+        let spans = std::mem::take(&mut self.spans);
+        let mut rays = Rays::new(s, p, tol).within(&self.cubes, spans);
         let found = scan(&mut rays, self.dirs.of(s), &COARSE_SCAN, s.tilt_max);
         evals += rays.evals;
+        self.spans = rays.spans;
         let answer = found.map(|e| polish(s, p, tol, e, &mut evals));
         self.stats.evals += evals;
         Ok(answer.filter(|e| e.counts(s, tol)))
@@ -442,7 +447,7 @@ mod tests {
                 }
                 let mut full = Rays::new(&s, &p, tol);
                 let a = scan(&mut full, &dirs, &COARSE_SCAN, s.tilt_max);
-                let mut part = Rays::new(&s, &p, tol).within(&cubes);
+                let mut part = Rays::new(&s, &p, tol).within(&cubes, Vec::new());
                 let b = scan(&mut part, &dirs, &COARSE_SCAN, s.tilt_max);
                 assert_eq!(a, b, "{} at {p:?}", arr.id);
                 cases += 1;
