@@ -194,7 +194,10 @@ fn first_sign(obj: &[[f64; MAXD]], nobj: usize, k: usize) -> f64 {
     0.0
 }
 
+/// The recursion in dimension `d`: [`rec_in`] with the dimension a constant, so that its
+/// loops have fixed trip counts (the same operations in the same order).
 #[allow(clippy::too_many_arguments)]
+#[inline]
 fn rec(
     levels: &mut [[Row; MAXROWS]],
     m: usize,
@@ -210,6 +213,35 @@ fn rec(
     basis: &mut [u16; MAXD],
     conflict: &mut Conflict,
 ) -> bool {
+    macro_rules! at {
+        ($($n:literal)*) => {
+            match d {
+                $($n => rec_in::<$n>(
+                    levels, m, lo, hi, lo_id, hi_id, obj, nobj, eps, x, basis, conflict,
+                ),)*
+                _ => false,
+            }
+        };
+    }
+    at!(0 1 2 3 4 5 6 7 8)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn rec_in<const D: usize>(
+    levels: &mut [[Row; MAXROWS]],
+    m: usize,
+    lo: &[f64; MAXD],
+    hi: &[f64; MAXD],
+    lo_id: &[u16; MAXD],
+    hi_id: &[u16; MAXD],
+    obj: &[[f64; MAXD]; MAXD + 1],
+    nobj: usize,
+    eps: f64,
+    x: &mut [f64; MAXD],
+    basis: &mut [u16; MAXD],
+    conflict: &mut Conflict,
+) -> bool {
+    let d = D;
     let (cur, rest) = match levels.split_first_mut() {
         Some(v) => v,
         None => return false,
@@ -310,12 +342,13 @@ fn rec(
         let c0 = ri.b * inv;
         let mut q = [0.0; MAXD];
         let mut map = [0usize; MAXD];
-        let mut dd = 0;
+        let dd = D.saturating_sub(1);
+        let mut j = 0;
         for l in 0..d {
             if l != k {
-                q[dd] = -ri.a[l] * inv;
-                map[dd] = l;
-                dd += 1;
+                q[j] = -ri.a[l] * inv;
+                map[j] = l;
+                j += 1;
             }
         }
         let next = &mut rest[0];
