@@ -132,7 +132,13 @@ impl Pose {
     /// [`Pose::new`] has no pose: the same arithmetic without building the pose (what the
     /// ray scans evaluate thousands of times per point).
     pub fn g_normalised_at(s: &Setup, p: &Vector3<f64>, phi: &Vector3<f64>) -> f64 {
-        let rot = exp_so3(phi) * s.r0;
+        Pose::g_normalised_rot(s, p, &(exp_so3(phi) * s.r0))
+    }
+
+    /// [`Pose::g_normalised_at`] at the orientation `rot` = exp(\[φ\]×) R0 (given, for the
+    /// scans' fixed samples, by a table: [`crate::scan::RayRotations`]).
+    pub fn g_normalised_rot(s: &Setup, p: &Vector3<f64>, rot: &Matrix3<f64>) -> f64 {
+        let rot = *rot;
         let mut col = [Vector6::zeros(); MAX_CABLES];
         for j in 0..s.n {
             match cable(s, p, &rot, j) {
@@ -144,6 +150,122 @@ impl Pose {
         let mut extra = [Vector6::zeros(); MAX_EFF - 5];
         let w = effective(s, &col, &(rot * s.com), &mut m, &mut extra);
         g_normalised(&m, &w)
+    }
+
+    /// [`Pose::g_normalised_rot`] at `L` orientations at once, bit for bit: the same
+    /// operations in the same order, lane by lane, laid out so that the cables' arithmetic
+    /// (rotation, direction, arm) runs on packed registers. For n_eff = 5 (other setups
+    /// take the one-at-a-time path).
+    pub fn g_normalised_lanes<const L: usize>(
+        s: &Setup,
+        p: &Vector3<f64>,
+        rots: &[Matrix3<f64>; L],
+    ) -> [f64; L] {
+        if s.n_eff != 5 {
+            return std::array::from_fn(|l| Pose::g_normalised_rot(s, p, &rots[l]));
+        }
+        let inv_l = 1.0 / s.length;
+        let inv_f = 1.0 / s.force;
+        // The cables' plate columns, [cable][row][lane].
+        let mut cols = [[[0.0f64; L]; 6]; MAX_CABLES];
+        let mut bad = [false; L];
+        for j in 0..s.n {
+            let b = s.anchor[j];
+            let e = s.exit[j] - p;
+            // r = R b as nalgebra's product: ((m₀b₀ + m₁b₁) + m₂b₂) per row.
+            let mut r = [[0.0; L]; 3];
+            for (k, rk) in r.iter_mut().enumerate() {
+                for l in 0..L {
+                    let m = &rots[l];
+                    rk[l] = m[(k, 0)] * b.x + m[(k, 1)] * b.y + m[(k, 2)] * b.z;
+                }
+            }
+            let mut x = [[0.0; L]; 3];
+            for k in 0..3 {
+                for l in 0..L {
+                    x[k][l] = e[k] - r[k][l];
+                }
+            }
+            let mut len = [0.0; L];
+            for l in 0..L {
+                len[l] = (x[0][l] * x[0][l] + x[1][l] * x[1][l] + x[2][l] * x[2][l]).sqrt();
+                if !(len[l] >= cablespace_model::robot::MIN_CABLE_LENGTH) || !len[l].is_finite() {
+                    bad[l] = true;
+                }
+            }
+            let c = &mut cols[j];
+            for k in 0..3 {
+                for l in 0..L {
+                    c[k][l] = x[k][l] / len[l];
+                }
+            }
+            for l in 0..L {
+                let (u0, u1, u2) = (c[0][l], c[1][l], c[2][l]);
+                c[3][l] = (r[1][l] * u2 - r[2][l] * u1) * inv_l;
+                c[4][l] = (r[2][l] * u0 - r[0][l] * u2) * inv_l;
+                c[5][l] = (r[0][l] * u1 - r[1][l] * u0) * inv_l;
+            }
+        }
+        let (com, wt) = (s.com, s.weight);
+        std::array::from_fn(|l| {
+            if bad[l] {
+                return f64::NAN;
+            }
+            // [M | w′] of this lane, columns first ([`effective`], [`det`]).
+            let mut a = [[0.0f64; 6]; 6];
+            let m = &rots[l];
+            let rc = [
+                m[(0, 0)] * com.x + m[(0, 1)] * com.y + m[(0, 2)] * com.z,
+                m[(1, 0)] * com.x + m[(1, 1)] * com.y + m[(1, 2)] * com.z,
+                m[(2, 0)] * com.x + m[(2, 1)] * com.y + m[(2, 2)] * com.z,
+            ];
+            let wm = [
+                (rc[1] * wt.z - rc[2] * wt.y) * inv_l,
+                (rc[2] * wt.x - rc[0] * wt.z) * inv_l,
+                (rc[0] * wt.y - rc[1] * wt.x) * inv_l,
+            ];
+            let mut w = [
+                wt.x * inv_f,
+                wt.y * inv_f,
+                wt.z * inv_f,
+                wm[0] * inv_f,
+                wm[1] * inv_f,
+                wm[2] * inv_f,
+            ];
+            for i in 0..s.n_loops {
+                let f = s.diff[i] / 2.0 * inv_f;
+                let (ca, cb) = (&cols[2 * i], &cols[2 * i + 1]);
+                for k in 0..6 {
+                    let (x, y) = (ca[k][l], cb[k][l]);
+                    a[i][k] = x + y;
+                    w[k] += (x - y) * f;
+                }
+            }
+            for k in s.n_loops..5 {
+                let c = &cols[2 * s.n_loops + (k - s.n_loops)];
+                for r in 0..6 {
+                    a[k][r] = c[r][l];
+                }
+            }
+            a[5] = w;
+            // The Hadamard bound as [`g_normalised`]: |w′| times the column norms in order.
+            let norm = |c: &[f64; 6]| {
+                let mut t = 0.0;
+                for v in c {
+                    t += v * v;
+                }
+                t.sqrt()
+            };
+            let mut bound = norm(&a[5]);
+            for col in &a[..5] {
+                bound *= norm(col);
+            }
+            if bound > 0.0 {
+                det6(&mut a) / bound
+            } else {
+                0.0
+            }
+        })
     }
 
     /// Effective column `k` of M (scaled), any k < n_eff.
@@ -373,9 +495,75 @@ fn effective(
 
 #[cfg(test)]
 mod tests {
-    use super::det6;
+    use super::{Pose, det6, exp_so3};
+    use crate::setup::Setup;
+    use cablespace_model::Robot;
     use cablespace_model::rng::Rng;
-    use nalgebra::Matrix6;
+    use nalgebra::{Matrix6, Vector3};
+
+    /// g at two or three orientations at once ([`Pose::g_normalised_lanes`]) is g at each
+    /// ([`Pose::g_normalised_at`] and the full pose's [`Pose::g_normalised`]) bit for bit:
+    /// random arrangements, positions inside and outside the frame, a position where a cable
+    /// has zero length (NaN), tilts from zero through the exponential's series branch to
+    /// large ones.
+    #[test]
+    fn g_in_lanes_is_g_one_at_a_time_bit_for_bit() {
+        let r = Robot::preset("ls2n-psw").unwrap();
+        let mut rng = Rng::new(29);
+        let total = r.arrangements().count();
+        let same = |a: f64, b: f64| a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan());
+        let (mut cases, mut nan) = (0, 0);
+        for _ in 0..300 {
+            let arr = r.arrangement(rng.below(total)).unwrap();
+            let s = Setup::new(&r, &arr).unwrap();
+            let phi = |rng: &mut Rng| {
+                let v =
+                    Vector3::new(rng.unit(), rng.unit(), rng.unit()) * 2.0 - Vector3::repeat(1.0);
+                let scale = [0.0, 1e-9, 1e-4, 0.05, 0.17, 1.0][rng.below(6) as usize];
+                v * scale
+            };
+            for k in 0..120 {
+                let p = if k == 0 {
+                    // Cable 0 of zero length at φ = 0.
+                    s.exit[0] - s.r0 * s.anchor[0]
+                } else {
+                    Vector3::new(
+                        rng.unit() * 5.0 - 2.5,
+                        rng.unit() * 4.5 - 2.25,
+                        rng.unit() * 4.5,
+                    )
+                };
+                let phis = [phi(&mut rng), phi(&mut rng), phi(&mut rng)];
+                let phis = if k == 0 {
+                    [Vector3::zeros(), phis[1], phis[2]]
+                } else {
+                    phis
+                };
+                let rots = phis.map(|f| exp_so3(&f) * s.r0);
+                let three = Pose::g_normalised_lanes(&s, &p, &rots);
+                let two = Pose::g_normalised_lanes(&s, &p, &[rots[1], rots[2]]);
+                for l in 0..3 {
+                    let one = Pose::g_normalised_at(&s, &p, &phis[l]);
+                    assert!(
+                        same(three[l], one),
+                        "{} {p:?} {:?}: {} vs {one}",
+                        arr.id,
+                        phis[l],
+                        three[l]
+                    );
+                    if let Some(pose) = Pose::new(&s, &p, &phis[l]) {
+                        assert!(same(pose.g_normalised(), one));
+                    } else {
+                        assert!(one.is_nan());
+                    }
+                    nan += one.is_nan() as u32;
+                    cases += 1;
+                }
+                assert!(same(two[0], three[1]) && same(two[1], three[2]));
+            }
+        }
+        assert!(nan >= 300 && nan < cases / 10, "{nan} NaN of {cases}");
+    }
 
     /// `det6` is nalgebra's LU determinant bit for bit: random matrices of mixed magnitudes,
     /// with repeated entries (pivot ties), zero columns and rows, a singular one, infinities

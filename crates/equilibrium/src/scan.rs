@@ -5,10 +5,10 @@
 //! directions approaches it from above, and a pattern search over directions around the
 //! best rays refines it.
 
-use crate::pose::{G_NOISE, Pose};
+use crate::pose::{G_NOISE, Pose, exp_so3};
 use crate::setup::Setup;
 use crate::verify::{Equilibrium, examine};
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, Vector3};
 
 /// How finely the ball is scanned.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -78,6 +78,19 @@ pub(crate) trait RayScan {
         limit: f64,
         steps: usize,
     ) -> Option<Equilibrium>;
+    /// [`RayScan::first`] on direction `d` of the scan's set (`n`), which a table of its
+    /// samples may serve.
+    fn first_of(
+        &mut self,
+        d: usize,
+        n: &Vector3<f64>,
+        r_max: f64,
+        limit: f64,
+        steps: usize,
+    ) -> Option<Equilibrium> {
+        let _ = d;
+        self.first(n, r_max, limit, steps)
+    }
     /// The admissible equilibrium at φ = 0, if there is one.
     fn origin(&mut self) -> Option<Equilibrium>;
     /// The vertical, on which the refinement builds its tangent frames.
@@ -87,6 +100,32 @@ pub(crate) trait RayScan {
     /// for ever along a curved valley. None for roots of det[M | w′] (n_eff = 5).
     fn refine_limits(&self) -> (f64, usize) {
         (0.0, usize::MAX)
+    }
+}
+
+/// Most samples per ray that are planned ahead and taken two at a time ([`Rays::sample`]);
+/// finer rays take theirs one at a time.
+const MAX_PLAN: usize = 64;
+
+/// The samples of one ray: those planned, in order, and the values taken.
+struct Samples {
+    plan: [u8; MAX_PLAN],
+    n_plan: usize,
+    got: [Option<f64>; MAX_PLAN],
+}
+
+impl Samples {
+    fn new() -> Samples {
+        Samples {
+            plan: [0; MAX_PLAN],
+            n_plan: 0,
+            got: [None; MAX_PLAN],
+        }
+    }
+
+    fn push(&mut self, i: usize) {
+        self.plan[self.n_plan] = i as u8;
+        self.n_plan += 1;
     }
 }
 
@@ -106,6 +145,57 @@ pub(crate) struct Rays<'a> {
     /// The parameter intervals of the current ray inside those cubes (scratch, lent by the
     /// caller through [`Rays::within`] so that a scan allocates nothing).
     pub spans: Vec<(f64, f64)>,
+    /// The orientations of the scan's fixed samples, when the caller keeps them
+    /// ([`Rays::with_rotations`]).
+    rotations: Option<&'a RayRotations>,
+    /// The index of the current ray in the scan's directions ([`RayScan::first_of`]).
+    direction: Option<usize>,
+    /// Whether samples are planned ahead and taken two at a time (the default; off, one at
+    /// a time as [`Rays::g`]: the tests' reference).
+    pub(crate) paired: bool,
+}
+
+/// The orientations exp(\[φ\]×) R0 of a scan's fixed samples φ = n·r_max·i/steps (i ≥ 1),
+/// per direction n of its set: the same for every position and arrangement of a robot, so
+/// a solver computes them once ([`Pose::g_normalised_rot`] then skips the exponential).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RayRotations {
+    dirs: Vec<Vector3<f64>>,
+    r_max: f64,
+    steps: usize,
+    r0: Matrix3<f64>,
+    rots: Vec<Matrix3<f64>>,
+}
+
+impl RayRotations {
+    /// The table for `dirs`, radius `r_max`, `steps` samples per ray and orientation `r0`.
+    pub fn new(dirs: &[Vector3<f64>], r_max: f64, steps: usize, r0: &Matrix3<f64>) -> RayRotations {
+        let mut rots = Vec::with_capacity(dirs.len() * steps);
+        for n in dirs {
+            for i in 1..=steps {
+                rots.push(exp_so3(&(n * (r_max * i as f64 / steps as f64))) * r0);
+            }
+        }
+        RayRotations {
+            dirs: dirs.to_vec(),
+            r_max,
+            steps,
+            r0: *r0,
+            rots,
+        }
+    }
+
+    /// Whether it is the table for these parameters.
+    pub fn fits(&self, dirs: &[Vector3<f64>], r_max: f64, steps: usize, r0: &Matrix3<f64>) -> bool {
+        self.r_max == r_max && self.steps == steps && self.r0 == *r0 && self.dirs == dirs
+    }
+
+    /// The orientations of samples 1..=steps of direction `d`, when it is `n` and the
+    /// table's radius and steps are these.
+    fn row(&self, d: usize, n: &Vector3<f64>, r_max: f64, steps: usize) -> Option<&[Matrix3<f64>]> {
+        (self.r_max == r_max && self.steps == steps && self.dirs.get(d) == Some(n))
+            .then(|| &self.rots[d * steps..(d + 1) * steps])
+    }
 }
 
 impl<'a> Rays<'a> {
@@ -119,7 +209,19 @@ impl<'a> Rays<'a> {
             evals: 1,
             cubes: &[],
             spans: Vec::new(),
+            rotations: None,
+            direction: None,
+            paired: true,
         }
+    }
+
+    /// The same rays, with the orientations of the scan's fixed samples from `table` (the
+    /// same values).
+    pub fn with_rotations(mut self, table: &'a RayRotations) -> Rays<'a> {
+        if table.r0 == self.s.r0 {
+            self.rotations = Some(table);
+        }
+        self
     }
 
     /// The same rays, sampled only inside `cubes` (every admissible equilibrium within the
@@ -165,6 +267,52 @@ impl<'a> Rays<'a> {
     fn g(&mut self, phi: &Vector3<f64>) -> f64 {
         self.evals += 1;
         Pose::g_normalised_at(self.s, &self.p, phi)
+    }
+
+    /// g at sample `i` of ray `n` (radius r_max·i/steps), from `got` when taken already.
+    /// Otherwise it is taken together with the next sample of `plan` (the samples the ray
+    /// will take, in order) that is not yet taken, two at a time
+    /// ([`Pose::g_normalised_lanes`], bit for bit [`Rays::g`]).
+    fn sample(
+        &mut self,
+        n: &Vector3<f64>,
+        r_max: f64,
+        steps: usize,
+        i: usize,
+        s: &mut Samples,
+    ) -> f64 {
+        if let Some(g) = s.got[i] {
+            return g;
+        }
+        // The orientation of sample k: from the table when the ray is one of its
+        // directions, else exp([φ]×) R0 as `Rays::g` computes it.
+        let table = match (self.rotations, self.direction) {
+            (Some(t), Some(d)) => t.row(d, n, r_max, steps),
+            _ => None,
+        };
+        let rot = |k: usize| match table {
+            Some(row) => row[k - 1],
+            None => exp_so3(&(n * (r_max * k as f64 / steps as f64))) * self.s.r0,
+        };
+        let partner = s.plan[..s.n_plan]
+            .iter()
+            .map(|&k| k as usize)
+            .find(|&k| k > i && s.got[k].is_none());
+        match partner {
+            Some(k) => {
+                self.evals += 2;
+                let [a, b] = Pose::g_normalised_lanes(self.s, &self.p, &[rot(i), rot(k)]);
+                s.got[k] = Some(b);
+                s.got[i] = Some(a);
+                a
+            }
+            None => {
+                self.evals += 1;
+                let g = Pose::g_normalised_rot(self.s, &self.p, &rot(i));
+                s.got[i] = Some(g);
+                g
+            }
+        }
     }
 
     /// The equilibrium at `phi` if it is one and admissible.
@@ -225,6 +373,28 @@ impl RayScan for Rays<'_> {
                 return None;
             }
         }
+        // The samples the loop below takes when it does not return early, planned ahead so
+        // that they can be taken two at a time (the same values: `Rays::sample`).
+        let mut smp = Samples::new();
+        let planned = self.paired && steps < MAX_PLAN;
+        if planned {
+            let (mut ra, mut have) = (0.0, true);
+            for i in 1..=steps {
+                if ra >= limit {
+                    break;
+                }
+                let r = r_max * i as f64 / steps as f64;
+                if !self.open(ra, r) {
+                    (ra, have) = (r, false);
+                    continue;
+                }
+                if !have {
+                    smp.push(i - 1);
+                }
+                smp.push(i);
+                (ra, have) = (r, true);
+            }
+        }
         // A sample not taken (its segments outside every cube) is None; taken late, as the
         // start of a segment that meets a cube, it is examined as it would have been.
         let (mut ra, mut ga) = (0.0, Some(self.g0));
@@ -240,7 +410,11 @@ impl RayScan for Rays<'_> {
             let g_a = match ga {
                 Some(g) => g,
                 None => {
-                    let g = self.g(&(n * ra));
+                    let g = if planned {
+                        self.sample(n, r_max, steps, i - 1, &mut smp)
+                    } else {
+                        self.g(&(n * ra))
+                    };
                     if g.is_finite()
                         && g.abs() < G_NOISE
                         && let Some(e) = self.admissible_at(&(n * ra))
@@ -250,7 +424,11 @@ impl RayScan for Rays<'_> {
                     g
                 }
             };
-            let g = self.g(&(n * r));
+            let g = if planned {
+                self.sample(n, r_max, steps, i, &mut smp)
+            } else {
+                self.g(&(n * r))
+            };
             if g.is_finite() {
                 if g.abs() < G_NOISE {
                     if let Some(e) = self.admissible_at(&(n * r)) {
@@ -266,6 +444,20 @@ impl RayScan for Rays<'_> {
             (ra, ga) = (r, Some(g));
         }
         None
+    }
+
+    fn first_of(
+        &mut self,
+        d: usize,
+        n: &Vector3<f64>,
+        r_max: f64,
+        limit: f64,
+        steps: usize,
+    ) -> Option<Equilibrium> {
+        self.direction = Some(d);
+        let found = self.first(n, r_max, limit, steps);
+        self.direction = None;
+        found
     }
 
     /// The equilibrium at φ = 0, if g vanishes there (to rounding) and it is admissible.
@@ -297,7 +489,7 @@ pub(crate) fn scan<R: RayScan>(
     // The best rays (tilt, direction), fewest first.
     let mut best: Vec<(f64, Vector3<f64>, Equilibrium)> = Vec::new();
     let keep = params.refine.max(1);
-    for n in dirs {
+    for (d, n) in dirs.iter().enumerate() {
         let limit = if best.len() == keep {
             best[keep - 1].0
         } else {
@@ -305,7 +497,7 @@ pub(crate) fn scan<R: RayScan>(
         };
         // Samples at fixed radii (of r_max), whatever the rays scanned before: the best
         // rays do not depend on the order of the directions.
-        if let Some(e) = rays.first(n, r_max, limit, params.steps) {
+        if let Some(e) = rays.first_of(d, n, r_max, limit, params.steps) {
             best.push((e.tilt, *n, e));
             best.sort_by(|a, b| a.0.total_cmp(&b.0));
             best.truncate(keep);

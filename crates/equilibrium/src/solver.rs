@@ -3,7 +3,8 @@
 use crate::EquilibriumError;
 use crate::region::{self, Cube, Outcome, RegionRays};
 use crate::scan::{
-    COARSE_SCAN, REFERENCE_SCAN, RayScan, Rays, ScanParams, refine, scan, symmetric_directions,
+    COARSE_SCAN, REFERENCE_SCAN, RayRotations, RayScan, Rays, ScanParams, refine, scan,
+    symmetric_directions,
 };
 use crate::screen::Screen;
 use crate::setup::Setup;
@@ -99,6 +100,9 @@ struct Directions {
     count: usize,
     maps: Arc<[Matrix3<f64>]>,
     dirs: Vec<Vector3<f64>>,
+    /// The orientations of the scan's fixed samples on these directions, for the last
+    /// setup's θ_max and R0 ([`Directions::with_table`]).
+    table: Option<RayRotations>,
 }
 
 impl Directions {
@@ -108,7 +112,23 @@ impl Directions {
             count,
             dirs: symmetric_directions(count, &maps),
             maps,
+            table: None,
         }
+    }
+
+    /// The directions for `s` and the table of their samples' orientations for a scan of
+    /// `steps` samples per ray (built when θ_max, R0 or the directions change).
+    fn with_table(&mut self, s: &Setup, steps: usize) -> (&[Vector3<f64>], &RayRotations) {
+        self.of(s);
+        if !self
+            .table
+            .as_ref()
+            .is_some_and(|t| t.fits(&self.dirs, s.tilt_max, steps, &s.r0))
+        {
+            self.table = Some(RayRotations::new(&self.dirs, s.tilt_max, steps, &s.r0));
+        }
+        let table = self.table.as_ref().expect("built above");
+        (&self.dirs, table)
     }
 
     /// The directions for `s`.
@@ -167,8 +187,9 @@ impl TiltSolver for ReferenceSolver {
             self.stats.evals += rays.evals;
             return Ok(found.filter(|e| e.counts(s, tol)));
         }
-        let mut rays = Rays::new(s, p, tol);
-        let found = scan(&mut rays, self.dirs.of(s), &self.params, s.tilt_max);
+        let (dirs, table) = self.dirs.with_table(s, self.params.steps);
+        let mut rays = Rays::new(s, p, tol).with_rotations(table);
+        let found = scan(&mut rays, dirs, &self.params, s.tilt_max);
         let mut evals = rays.evals;
         let answer = found.map(|e| polish(s, p, tol, e, &mut evals));
         self.stats.evals += evals;
@@ -284,8 +305,11 @@ impl TiltSolver for FastSolver {
         }
         self.stats.scanned += 1;
         let spans = std::mem::take(&mut self.spans);
-        let mut rays = Rays::new(s, p, tol).within(&self.cubes, spans);
-        let found = scan(&mut rays, self.dirs.of(s), &COARSE_SCAN, s.tilt_max);
+        let (dirs, table) = self.dirs.with_table(s, COARSE_SCAN.steps);
+        let mut rays = Rays::new(s, p, tol)
+            .within(&self.cubes, spans)
+            .with_rotations(table);
+        let found = scan(&mut rays, dirs, &COARSE_SCAN, s.tilt_max);
         evals += rays.evals;
         self.spans = rays.spans;
         let answer = found.map(|e| polish(s, p, tol, e, &mut evals));
@@ -419,6 +443,57 @@ mod tests {
     use super::*;
     use cablespace_model::Robot;
     use cablespace_model::rng::Rng;
+
+    /// The scan that takes its fixed samples two at a time, with their orientations from a
+    /// table ([`RayRotations`], [`Rays::with_rotations`]), answers exactly as the scan that
+    /// takes them one at a time: the coarse scan (full and restricted to the branch and
+    /// bound's cubes) and the reference scan, on random arrangements.
+    #[test]
+    fn the_paired_scan_is_the_one_at_a_time_scan() {
+        let r = Robot::preset("ls2n-psw").unwrap();
+        let mut rng = Rng::new(31);
+        let total = r.arrangements().count();
+        let tol = 1e-5;
+        let mut dirs = Directions::new(COARSE_SCAN.directions);
+        let mut fine = Directions::new(REFERENCE_SCAN.directions);
+        let mut screen = Screen::new();
+        let mut cubes = Vec::new();
+        let (mut cases, mut found) = (0, 0);
+        for a in 0..16 {
+            let arr = r.arrangement(rng.below(total)).unwrap();
+            let s = Setup::new(&r, &arr).unwrap();
+            for i in (0..r.workspace.grid.len()).step_by(5) {
+                let p = r.workspace.grid.point(i);
+                if screen.rejects_ball(&s, &p, tol) {
+                    continue;
+                }
+                cubes.clear();
+                if a % 2 == 0 {
+                    screen.uncertain_cells(&s, &p, tol, CELL_DEPTH, CELL_BUDGET, &mut cubes);
+                }
+                let (d, table) = dirs.with_table(&s, COARSE_SCAN.steps);
+                let mut one = Rays::new(&s, &p, tol).within(&cubes, Vec::new());
+                one.paired = false;
+                let x = scan(&mut one, d, &COARSE_SCAN, s.tilt_max);
+                let mut two = Rays::new(&s, &p, tol)
+                    .within(&cubes, Vec::new())
+                    .with_rotations(table);
+                let y = scan(&mut two, d, &COARSE_SCAN, s.tilt_max);
+                assert_eq!(x, y, "{} at {p:?}", arr.id);
+                found += x.is_some() as u32;
+                cases += 1;
+                if i % 45 == 0 {
+                    let (d, table) = fine.with_table(&s, REFERENCE_SCAN.steps);
+                    let mut one = Rays::new(&s, &p, tol);
+                    one.paired = false;
+                    let x = scan(&mut one, d, &REFERENCE_SCAN, s.tilt_max);
+                    let mut two = Rays::new(&s, &p, tol).with_rotations(table);
+                    assert_eq!(x, scan(&mut two, d, &REFERENCE_SCAN, s.tilt_max));
+                }
+            }
+        }
+        assert!(cases > 200 && found > 10, "{cases} scans, {found} found");
+    }
 
     /// The fallback scan samples only the cubes the branch and bound left undecided
     /// ([`Screen::uncertain_cells`]), and that changes nothing: on random arrangements,
