@@ -107,26 +107,12 @@ pub(crate) trait RayScan {
 /// finer rays take theirs one at a time.
 const MAX_PLAN: usize = 64;
 
-/// The samples of one ray: those planned, in order, and the values taken.
+/// The samples of one ray: those planned (bit i: sample i) and those taken (their values
+/// in [`Rays::vals`]).
+#[derive(Clone, Copy, Default)]
 struct Samples {
-    plan: [u8; MAX_PLAN],
-    n_plan: usize,
-    got: [Option<f64>; MAX_PLAN],
-}
-
-impl Samples {
-    fn new() -> Samples {
-        Samples {
-            plan: [0; MAX_PLAN],
-            n_plan: 0,
-            got: [None; MAX_PLAN],
-        }
-    }
-
-    fn push(&mut self, i: usize) {
-        self.plan[self.n_plan] = i as u8;
-        self.n_plan += 1;
-    }
+    plan: u64,
+    got: u64,
 }
 
 /// The equilibrium function along rays from one position.
@@ -153,6 +139,8 @@ pub(crate) struct Rays<'a> {
     /// Whether samples are planned ahead and taken two at a time (the default; off, one at
     /// a time as [`Rays::g`]: the tests' reference).
     pub(crate) paired: bool,
+    /// The values of the current ray's samples taken so far ([`Samples::got`]).
+    vals: [f64; MAX_PLAN],
 }
 
 /// The orientations exp(\[φ\]×) R0 of a scan's fixed samples φ = n·r_max·i/steps (i ≥ 1),
@@ -212,6 +200,7 @@ impl<'a> Rays<'a> {
             rotations: None,
             direction: None,
             paired: true,
+            vals: [0.0; MAX_PLAN],
         }
     }
 
@@ -281,8 +270,8 @@ impl<'a> Rays<'a> {
         i: usize,
         s: &mut Samples,
     ) -> f64 {
-        if let Some(g) = s.got[i] {
-            return g;
+        if s.got & (1 << i) != 0 {
+            return self.vals[i];
         }
         // The orientation of sample k: from the table when the ray is one of its
         // directions, else exp([φ]×) R0 as `Rays::g` computes it.
@@ -294,24 +283,22 @@ impl<'a> Rays<'a> {
             Some(row) => row[k - 1],
             None => exp_so3(&(n * (r_max * k as f64 / steps as f64))) * self.s.r0,
         };
-        let partner = s.plan[..s.n_plan]
-            .iter()
-            .map(|&k| k as usize)
-            .find(|&k| k > i && s.got[k].is_none());
-        match partner {
-            Some(k) => {
-                self.evals += 2;
-                let [a, b] = Pose::g_normalised_lanes(self.s, &self.p, &[rot(i), rot(k)]);
-                s.got[k] = Some(b);
-                s.got[i] = Some(a);
-                a
-            }
-            None => {
-                self.evals += 1;
-                let g = Pose::g_normalised_rot(self.s, &self.p, &rot(i));
-                s.got[i] = Some(g);
-                g
-            }
+        // The next planned sample not taken yet.
+        let later = s.plan & !s.got & u64::MAX.checked_shl(i as u32 + 1).unwrap_or(0);
+        if later != 0 {
+            let k = later.trailing_zeros() as usize;
+            self.evals += 2;
+            let [a, b] = Pose::g_normalised_lanes(self.s, &self.p, &[rot(i), rot(k)]);
+            self.vals[i] = a;
+            self.vals[k] = b;
+            s.got |= (1 << i) | (1 << k);
+            a
+        } else {
+            self.evals += 1;
+            let g = Pose::g_normalised_rot(self.s, &self.p, &rot(i));
+            self.vals[i] = g;
+            s.got |= 1 << i;
+            g
         }
     }
 
@@ -375,7 +362,7 @@ impl RayScan for Rays<'_> {
         }
         // The samples the loop below takes when it does not return early, planned ahead so
         // that they can be taken two at a time (the same values: `Rays::sample`).
-        let mut smp = Samples::new();
+        let mut smp = Samples::default();
         let planned = self.paired && steps < MAX_PLAN;
         if planned {
             let (mut ra, mut have) = (0.0, true);
@@ -389,9 +376,9 @@ impl RayScan for Rays<'_> {
                     continue;
                 }
                 if !have {
-                    smp.push(i - 1);
+                    smp.plan |= 1 << (i - 1);
                 }
-                smp.push(i);
+                smp.plan |= 1 << i;
                 (ra, have) = (r, true);
             }
         }
