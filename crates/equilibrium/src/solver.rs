@@ -201,10 +201,10 @@ impl TiltSolver for ReferenceSolver {
     }
 }
 
-/// The fast solver: the sound screen of the whole tilt ball, SQP from the level
-/// orientation, then a branch and bound over cells of the ball (every cell screened; a
-/// point whose cells are all rejected is proved infeasible), and only when that proves
-/// nothing, the coarse global scan polished by SQP.
+/// The fast solver: the sound screen of the whole tilt ball, then a branch and bound over
+/// cells of the ball (every cell screened; a point whose cells are all rejected is proved
+/// infeasible), SQP from the level orientation, and only when neither settles the point,
+/// the coarse global scan (within the cells left undecided) polished by SQP.
 pub struct FastSolver {
     screen: Screen,
     dirs: Directions,
@@ -267,32 +267,17 @@ impl TiltSolver for FastSolver {
             self.stats.screened += 1;
             return Ok(None);
         }
-        let mut evals = 0;
-        let local = sqp::solve(s, p, &Vector3::zeros(), &mut evals);
-        if let Local::Converged(e) = &local
-            && e.counts(s, tol)
-        {
-            self.stats.local += 1;
-            self.stats.evals += evals;
-            return Ok(Some(*e));
-        }
-        // Where SQP stopped on the surface (an equilibrium out of bounds or unstable), the
-        // screen usually cannot reject: when the cubes about it are not rejected, the branch
-        // and bound could not prove anything either (`Screen::holds_chain`), and is skipped.
-        let hint = match &local {
-            Local::Converged(e) if e.phi.norm() > 0.0 => {
-                Some(e.phi * (s.tilt_max / e.phi.norm()).min(1.0))
-            }
-            _ => None,
-        };
-        let hopeless = hint.is_some_and(|h| self.screen.holds_chain(s, p, tol, CELL_DEPTH, &h))
-            || self
-                .screen
-                .last_stop
-                .is_some_and(|h| self.screen.holds_chain(s, p, tol, CELL_DEPTH, &h));
         // Branch and bound: every cell of the tilt ball rejected proves the point infeasible;
-        // otherwise the scan samples only the cubes it left undecided.
+        // otherwise the scan below samples only the cubes it left undecided. It runs before
+        // SQP, which it spares where it proves (about half of the points the ball screen
+        // leaves). It is skipped where it certainly proves nothing: when the cubes of its
+        // tree about the cube where the previous point's branch and bound stopped are none
+        // of them rejected (`Screen::holds_chain`); the scan then samples the whole ball.
         self.cubes.clear();
+        let hopeless = self
+            .screen
+            .last_stop
+            .is_some_and(|h| self.screen.holds_chain(s, p, tol, CELL_DEPTH, &h));
         if !hopeless
             && self
                 .screen
@@ -300,8 +285,15 @@ impl TiltSolver for FastSolver {
         {
             self.stats.screened += 1;
             self.stats.cells += 1;
-            self.stats.evals += evals;
             return Ok(None);
+        }
+        let mut evals = 0;
+        if let Local::Converged(e) = sqp::solve(s, p, &Vector3::zeros(), &mut evals)
+            && e.counts(s, tol)
+        {
+            self.stats.local += 1;
+            self.stats.evals += evals;
+            return Ok(Some(e));
         }
         self.stats.scanned += 1;
         let spans = std::mem::take(&mut self.spans);
@@ -418,7 +410,7 @@ pub const DEFAULT_SOLVER: &str = "screen-sqp";
 pub const SOLVERS: &[(&str, &str)] = &[
     (
         "screen-sqp",
-        "sound linear screen, SQP from the level orientation, coarse global scan when it does not settle",
+        "sound linear screen and its branch and bound over cubes, SQP from the level orientation, coarse global scan when they do not settle",
     ),
     (
         "reference",
