@@ -219,7 +219,7 @@ pub struct FastSolver {
 }
 
 /// Splits of the branch and bound over the tilt ball (cells of side 2θ_max/3/2^depth).
-pub const CELL_DEPTH: usize = 2;
+pub const CELL_DEPTH: usize = 1;
 /// Most screen LPs per point in the branch and bound; beyond, the global scan decides.
 pub const CELL_BUDGET: usize = 60;
 
