@@ -226,6 +226,9 @@ impl<'a> Rays<'a> {
     /// widened by 10⁻⁹ of their half side against rounding).
     fn spans_of(&mut self, n: &Vector3<f64>, r_max: f64) {
         self.spans.clear();
+        // The slab parameters by the reciprocals of the direction's components: a rounding
+        // of an ulp or two, far inside the cubes' widening.
+        let inv = n.map(|x| 1.0 / x);
         for &(c, h) in self.cubes {
             let h = h * (1.0 + 1e-9);
             let (mut lo, mut hi) = (0.0f64, r_max);
@@ -236,7 +239,7 @@ impl<'a> Rays<'a> {
                         hi = -1.0;
                     }
                 } else {
-                    let (t0, t1) = (a / n[i], b / n[i]);
+                    let (t0, t1) = (a * inv[i], b * inv[i]);
                     lo = lo.max(t0.min(t1));
                     hi = hi.min(t0.max(t1));
                 }
