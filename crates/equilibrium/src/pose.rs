@@ -15,6 +15,10 @@ pub const G_NOISE: f64 = 1e-11;
 /// Effective tensions (units of F) and the residual |M t̄ + w′|.
 pub type Balance = (Vector5<f64>, f64);
 
+/// The cables' plate columns at `L` orientations, \[cable\]\[row\]\[lane\]: the scratch of
+/// [`Pose::g_normalised_lanes`].
+pub type Lanes<const L: usize> = [[[f64; L]; 6]; MAX_CABLES];
+
 /// 6×5 effective columns (n_eff = 5).
 pub type Matrix6x5 = SMatrix<f64, 6, 5>;
 
@@ -156,18 +160,20 @@ impl Pose {
     /// operations in the same order, lane by lane, laid out so that the cables' arithmetic
     /// (rotation, direction, arm) runs on packed registers. For n_eff = 5 (other setups
     /// take the one-at-a-time path).
+    ///
+    /// `cols` is scratch for the cables' columns (lent by the caller, so that nothing is
+    /// cleared per call).
     pub fn g_normalised_lanes<const L: usize>(
         s: &Setup,
         p: &Vector3<f64>,
         rots: &[Matrix3<f64>; L],
+        cols: &mut Lanes<L>,
     ) -> [f64; L] {
         if s.n_eff != 5 {
             return std::array::from_fn(|l| Pose::g_normalised_rot(s, p, &rots[l]));
         }
         let inv_l = 1.0 / s.length;
         let inv_f = 1.0 / s.force;
-        // The cables' plate columns, [cable][row][lane].
-        let mut cols = [[[0.0f64; L]; 6]; MAX_CABLES];
         let mut bad = [false; L];
         for j in 0..s.n {
             let b = s.anchor[j];
@@ -513,6 +519,8 @@ mod tests {
         let total = r.arrangements().count();
         let same = |a: f64, b: f64| a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan());
         let (mut cases, mut nan) = (0, 0);
+        // Scratch reused from call to call, as the scan does.
+        let mut cols2 = [[[0.0; 2]; 6]; crate::setup::MAX_CABLES];
         for _ in 0..300 {
             let arr = r.arrangement(rng.below(total)).unwrap();
             let s = Setup::new(&r, &arr).unwrap();
@@ -540,8 +548,13 @@ mod tests {
                     phis
                 };
                 let rots = phis.map(|f| exp_so3(&f) * s.r0);
-                let three = Pose::g_normalised_lanes(&s, &p, &rots);
-                let two = Pose::g_normalised_lanes(&s, &p, &[rots[1], rots[2]]);
+                let three = Pose::g_normalised_lanes(
+                    &s,
+                    &p,
+                    &rots,
+                    &mut [[[0.0; 3]; 6]; crate::setup::MAX_CABLES],
+                );
+                let two = Pose::g_normalised_lanes(&s, &p, &[rots[1], rots[2]], &mut cols2);
                 for l in 0..3 {
                     let one = Pose::g_normalised_at(&s, &p, &phis[l]);
                     assert!(

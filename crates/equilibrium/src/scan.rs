@@ -5,7 +5,7 @@
 //! directions approaches it from above, and a pattern search over directions around the
 //! best rays refines it.
 
-use crate::pose::{G_NOISE, Pose, exp_so3};
+use crate::pose::{G_NOISE, Lanes, Pose, exp_so3};
 use crate::setup::Setup;
 use crate::verify::{Equilibrium, examine};
 use nalgebra::{Matrix3, Vector3};
@@ -141,6 +141,8 @@ pub(crate) struct Rays<'a> {
     pub(crate) paired: bool,
     /// The values of the current ray's samples taken so far ([`Samples::got`]).
     vals: [f64; MAX_PLAN],
+    /// Scratch of [`Pose::g_normalised_lanes`].
+    cols: Lanes<2>,
 }
 
 /// The orientations exp(\[φ\]×) R0 of a scan's fixed samples φ = n·r_max·i/steps (i ≥ 1),
@@ -201,6 +203,7 @@ impl<'a> Rays<'a> {
             direction: None,
             paired: true,
             vals: [0.0; MAX_PLAN],
+            cols: [[[0.0; 2]; 6]; crate::setup::MAX_CABLES],
         }
     }
 
@@ -291,7 +294,8 @@ impl<'a> Rays<'a> {
         if later != 0 {
             let k = later.trailing_zeros() as usize;
             self.evals += 2;
-            let [a, b] = Pose::g_normalised_lanes(self.s, &self.p, &[rot(i), rot(k)]);
+            let [a, b] =
+                Pose::g_normalised_lanes(self.s, &self.p, &[rot(i), rot(k)], &mut self.cols);
             self.vals[i] = a;
             self.vals[k] = b;
             s.got |= (1 << i) | (1 << k);
