@@ -134,8 +134,9 @@ pub(crate) struct Rays<'a> {
     /// The orientations of the scan's fixed samples, when the caller keeps them
     /// ([`Rays::with_rotations`]).
     rotations: Option<&'a RayRotations>,
-    /// The index of the current ray in the scan's directions ([`RayScan::first_of`]).
-    direction: Option<usize>,
+    /// The orientations of the current ray's fixed samples, when it is a direction of the
+    /// table ([`RayScan::first_of`]).
+    row: Option<&'a [Matrix3<f64>]>,
     /// Whether samples are planned ahead and taken two at a time (the default; off, one at
     /// a time as [`Rays::g`]: the tests' reference).
     pub(crate) paired: bool,
@@ -200,7 +201,7 @@ impl<'a> Rays<'a> {
             cubes: &[],
             spans: Vec::new(),
             rotations: None,
-            direction: None,
+            row: None,
             paired: true,
             vals: [0.0; MAX_PLAN],
             cols: [[[0.0; 2]; 6]; crate::setup::MAX_CABLES],
@@ -281,11 +282,8 @@ impl<'a> Rays<'a> {
         }
         // The orientation of sample k: from the table when the ray is one of its
         // directions, else exp([φ]×) R0 as `Rays::g` computes it.
-        let table = match (self.rotations, self.direction) {
-            (Some(t), Some(d)) => t.row(d, n, r_max, steps),
-            _ => None,
-        };
-        let rot = |k: usize| match table {
+        let row = self.row;
+        let rot = |k: usize| match row {
             Some(row) => row[k - 1],
             None => exp_so3(&(n * (r_max * k as f64 / steps as f64))) * self.s.r0,
         };
@@ -448,9 +446,9 @@ impl RayScan for Rays<'_> {
         limit: f64,
         steps: usize,
     ) -> Option<Equilibrium> {
-        self.direction = Some(d);
+        self.row = self.rotations.and_then(|t| t.row(d, n, r_max, steps));
         let found = self.first(n, r_max, limit, steps);
-        self.direction = None;
+        self.row = None;
         found
     }
 
