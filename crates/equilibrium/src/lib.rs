@@ -11,6 +11,8 @@
 //! - [`region`]: n_eff ≥ 6, where the plate balances on a region of orientations;
 //! - [`screen`]: the sound linear screen that rejects positions without any admissible
 //!   orientation within θ_max;
+//! - [`regular`]: cells of orientations where [M | w′] is nonsingular throughout (no
+//!   equilibrium at all), which the screen rejects too;
 //! - [`scan`]: the global scan of the tilt ball along rays (the reference, and the fast
 //!   solver's fallback);
 //! - [`sqp`]: the local SQP solver;
@@ -23,6 +25,7 @@
 pub mod agreement;
 pub mod pose;
 pub mod region;
+pub mod regular;
 pub mod scan;
 pub mod screen;
 pub mod setup;

@@ -23,6 +23,7 @@
 //! a screen that solves every LP).
 
 use crate::pose::Pose;
+use crate::regular::{angle_of_chord, regular_cell};
 use crate::setup::Setup;
 use cablespace_feasibility::MAX_CABLES;
 use cablespace_feasibility::seidel::{Lp, MAXD, MAXROWS, NONE};
@@ -45,6 +46,9 @@ pub struct Screen {
     pub lps: u64,
     /// Of those, the cells rejected by a Farkas certificate found without solving the LP.
     pub certified: u64,
+    /// Of those, the cells whose LP is feasible but where no orientation balances at all
+    /// ([`crate::regular::regular_cell`]).
+    pub regular: u64,
     /// Whether certificates are pooled (on by default; off, every cell's LP is solved: the
     /// tests' reference for the pool).
     pub pooling: bool,
@@ -162,6 +166,7 @@ impl Screen {
             cells: 0,
             lps: 0,
             certified: 0,
+            regular: 0,
             pooling: true,
             stack: Vec::with_capacity(64),
             left: Vec::with_capacity(64),
@@ -174,8 +179,8 @@ impl Screen {
         }
     }
 
-    /// Builds the screen LP at `p` into `lp` for the orientations R with
-    /// |R b − R_c b| ≤ `chord`·|b| for every b, R_c = exp(\[center\]×) R0: variables t̄/F (box = the tension bounds widened
+    /// Builds the screen LP into `lp` for the orientations R with |R b − R_c b| ≤ `chord`·|b|
+    /// for every b, R_c the orientation of `pose` (the plate at the cell's centre): variables t̄/F (box = the tension bounds widened
     /// by `tol` and [`RELAX`]), rows ±(M0 t̄ + w0′) − E|t̄| ≤ e0 (widened by [`RELAX`]).
     /// `false` when it cannot be built (a cable shorter than the anchor displacement, or
     /// more than [`MAXD`] effective cables): then nothing is proved. The LP's data also go to
@@ -185,9 +190,8 @@ impl Screen {
     pub fn build(
         lp: &mut Lp,
         s: &Setup,
-        p: &Vector3<f64>,
+        pose: &Pose,
         tol: f64,
-        center: &Vector3<f64>,
         chord: f64,
         band: &mut CellBand,
         order: &[u8; 12],
@@ -195,9 +199,6 @@ impl Screen {
         if s.n_eff > MAXD || 12 > MAXROWS {
             return false;
         }
-        let Some(pose) = Pose::new(s, p, center) else {
-            return false;
-        };
         // Per cable j and world axis k: bounds on |Δu_k| (force rows) and |Δ(r × u)_k|
         // (moment rows, in m) over the cell ([`column_change`]).
         let mut ecol = [[0.0; 6]; MAX_CABLES];
@@ -319,7 +320,7 @@ impl Screen {
         self.begin(s);
         let theta = s.tilt_max * (1.0 + 1e-9);
         let whole = 2.0 * (theta / 2.0).min(std::f64::consts::FRAC_PI_2).sin();
-        let r = self.rejects_cell(s, p, tol, &Vector3::zeros(), whole);
+        let r = self.rejects_cell_in_order(s, p, tol, &Vector3::zeros(), whole, false);
         self.rejected += r as u64;
         r
     }
@@ -469,7 +470,9 @@ impl Screen {
     }
 
     /// Whether the cell of orientations within `chord` of `center` (as in [`Screen::build`])
-    /// holds no balanced orientation with tensions in bounds.
+    /// holds no balanced orientation with tensions in bounds: a pooled certificate, the
+    /// regularity test ([`regular_cell`]: no equilibrium at all in the cell) or the LP proves
+    /// it. A cube of the branch and bound.
     pub(crate) fn rejects_cell(
         &mut self,
         s: &Setup,
@@ -478,13 +481,29 @@ impl Screen {
         center: &Vector3<f64>,
         chord: f64,
     ) -> bool {
+        self.rejects_cell_in_order(s, p, tol, center, chord, true)
+    }
+
+    /// [`Screen::rejects_cell`], with the regularity test before the LP (`regular_first`)
+    /// or, for the whole ball, after it. Either order gives the same verdict.
+    fn rejects_cell_in_order(
+        &mut self,
+        s: &Setup,
+        p: &Vector3<f64>,
+        tol: f64,
+        center: &Vector3<f64>,
+        chord: f64,
+        regular_first: bool,
+    ) -> bool {
         self.lps += 1;
+        let Some(pose) = Pose::new(s, p, center) else {
+            return false;
+        };
         if !Screen::build(
             &mut self.lp,
             s,
-            p,
+            &pose,
             tol,
-            center,
             chord,
             &mut self.band,
             &self.order,
@@ -493,6 +512,13 @@ impl Screen {
         }
         if self.certified() {
             self.certified += 1;
+            return true;
+        }
+        // A cube of the branch and bound: the regularity test first (it proves most of the
+        // cubes the LP proves and more, for half an LP's work). The ball: the LP first,
+        // since the test seldom proves a cell that large.
+        if regular_first && regular_cell(s, &pose, angle_of_chord(chord)) {
+            self.regular += 1;
             return true;
         }
         let (mut x, mut basis) = ([0.0; MAXD], [NONE; MAXD]);
@@ -506,6 +532,10 @@ impl Screen {
                     self.order[..=i].rotate_right(1);
                 }
             }
+        }
+        if feasible && !regular_first && regular_cell(s, &pose, angle_of_chord(chord)) {
+            self.regular += 1;
+            return true;
         }
         !feasible
     }
@@ -823,12 +853,14 @@ mod tests {
                     .point(rng.below(robot.workspace.grid.len() as u64) as usize);
                 let h = theta / 3.0 / (1u64 << rng.below(3)) as f64;
                 let c = corner(&mut rng, 1) * theta;
+                let Some(pose) = Pose::new(&s, &p, &c) else {
+                    continue;
+                };
                 if !Screen::build(
                     &mut lp,
                     &s,
-                    &p,
+                    &pose,
                     1e-5,
-                    &c,
                     cube_chord(h),
                     &mut band,
                     &IDENTITY,

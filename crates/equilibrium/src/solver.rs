@@ -34,6 +34,9 @@ pub struct SolverStats {
     pub lps: u64,
     /// Of those, the cells a pooled Farkas certificate rejected without solving the LP.
     pub certified: u64,
+    /// Of those, the cells proved to hold no equilibrium at all ([M | w′] nonsingular
+    /// throughout: [`crate::regular::regular_cell`]).
+    pub regular: u64,
 }
 
 impl std::ops::AddAssign for SolverStats {
@@ -46,6 +49,7 @@ impl std::ops::AddAssign for SolverStats {
         self.evals += o.evals;
         self.lps += o.lps;
         self.certified += o.certified;
+        self.regular += o.regular;
     }
 }
 
@@ -61,6 +65,7 @@ impl std::ops::Sub for SolverStats {
             evals: self.evals - o.evals,
             lps: self.lps - o.lps,
             certified: self.certified - o.certified,
+            regular: self.regular - o.regular,
         }
     }
 }
@@ -220,8 +225,8 @@ pub struct FastSolver {
 
 /// Splits of the branch and bound over the tilt ball (cells of side 2θ_max/3/2^depth).
 pub const CELL_DEPTH: usize = 1;
-/// Most screen LPs per point in the branch and bound; beyond, the global scan decides.
-pub const CELL_BUDGET: usize = 60;
+/// Most cells per point in the branch and bound; beyond, the global scan decides.
+pub const CELL_BUDGET: usize = 100;
 
 impl FastSolver {
     /// A fresh fast solver.
@@ -313,6 +318,7 @@ impl TiltSolver for FastSolver {
         SolverStats {
             lps: self.screen.lps,
             certified: self.screen.certified,
+            regular: self.screen.regular,
             ..self.stats
         }
     }

@@ -328,6 +328,7 @@ fn summary(
             pose_evaluations: run.tilt.evals,
             screen_cells: run.tilt.lps,
             screen_cells_certified: run.tilt.certified,
+            screen_cells_regular: run.tilt.regular,
         }),
         histogram: Histogram {
             bin_width: 0.05,

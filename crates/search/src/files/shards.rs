@@ -199,6 +199,7 @@ pub fn merge(out: &Path, dirs: &[PathBuf]) -> Result<Summary, FilesError> {
         e.pose_evaluations = eq(&|e| e.pose_evaluations);
         e.screen_cells = eq(&|e| e.screen_cells);
         e.screen_cells_certified = eq(&|e| e.screen_cells_certified);
+        e.screen_cells_regular = eq(&|e| e.screen_cells_regular);
     }
     if let Some(sym) = &mut merged.symmetry {
         sym.representatives = sum(&|s| s.symmetry.as_ref().map_or(0, |y| y.representatives));

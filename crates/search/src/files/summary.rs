@@ -262,6 +262,10 @@ pub struct EquilibriumCounters {
     /// Of those, the ones a pooled Farkas certificate rejected without solving the LP.
     #[serde(default)]
     pub screen_cells_certified: u64,
+    /// Of those, the ones proved to hold no equilibrium at all ([M | w′] nonsingular
+    /// throughout the cell).
+    #[serde(default)]
+    pub screen_cells_regular: u64,
 }
 
 /// `histogram`: R_S in 20 bins of width 0.05.
