@@ -63,7 +63,7 @@ pub fn regular_cell(s: &Setup, pose: &Pose, psi_max: f64) -> bool {
         return false;
     };
     let a = Matrix6::from_fn(|r, k| if k < 5 { pose.m[(r, k)] } else { pose.w[r] });
-    let Some(c) = a.try_inverse() else {
+    let Some(c) = inverse(&a) else {
         return false;
     };
     let d = first_order(s, pose);
@@ -72,14 +72,8 @@ pub fn regular_cell(s: &Setup, pose: &Pose, psi_max: f64) -> bool {
     // Per row i of C: Σ_r |C_ir| over the force rows r < 3 and over the moment rows; with
     // the largest entries of |A| and |D| they bound the rounding of the products
     // (|C||A|)_ij and (|C||D_i|)_ij by row.
-    let mut amax = 0.0f64;
-    for x in a.iter() {
-        amax = amax.max(x.abs());
-    }
-    let mut dmax = 0.0f64;
-    for x in d.iter() {
-        dmax = dmax.max(x.abs());
-    }
+    let amax = a.as_slice().iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let dmax = d.as_slice().iter().fold(0.0f64, |m, x| m.max(x.abs()));
     let h2 = psi_max * psi_max / 2.0;
     let (mut sf, mut sm) = ([0.0; 6], [0.0; 6]);
     for j in 0..6 {
@@ -100,6 +94,49 @@ pub fn regular_cell(s: &Setup, pose: &Pose, psi_max: f64) -> bool {
         }
     }
     contracts(&g)
+}
+
+/// An approximate inverse of `a` by Gauss–Jordan elimination with partial pivoting; `None`
+/// when a pivot is zero or the result is not finite. Only its finiteness matters to the
+/// test (any C gives a valid bound), not its accuracy.
+fn inverse(a: &Matrix6<f64>) -> Option<Matrix6<f64>> {
+    let mut m = [[0.0f64; 12]; 6];
+    for (r, row) in m.iter_mut().enumerate() {
+        for k in 0..6 {
+            row[k] = a[(r, k)];
+        }
+        row[6 + r] = 1.0;
+    }
+    for k in 0..6 {
+        let mut piv = k;
+        for r in k + 1..6 {
+            if m[r][k].abs() > m[piv][k].abs() {
+                piv = r;
+            }
+        }
+        m.swap(k, piv);
+        let d = m[k][k];
+        if !(d != 0.0) {
+            return None;
+        }
+        let inv = 1.0 / d;
+        for x in m[k].iter_mut() {
+            *x *= inv;
+        }
+        let pivot_row = m[k];
+        for (r, row) in m.iter_mut().enumerate() {
+            if r != k {
+                let f = row[k];
+                for (x, p) in row.iter_mut().zip(pivot_row.iter()) {
+                    *x -= f * p;
+                }
+            }
+        }
+    }
+    let c = Matrix6::from_fn(|r, k| m[r][6 + k]);
+    let sum = c.as_slice().iter().fold(0.0, |t, x| t + x.abs());
+    // Finite entries iff their sum of magnitudes is finite.
+    sum.is_finite().then_some(c)
 }
 
 /// Whether ρ(G) < 1 for the non-negative `g`, shown by a positive v with G v < v beyond

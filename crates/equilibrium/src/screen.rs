@@ -499,6 +499,13 @@ impl Screen {
         let Some(pose) = Pose::new(s, p, center) else {
             return false;
         };
+        // A cube of the branch and bound: the regularity test first (it proves most of the
+        // cubes the LP proves and more, for half an LP's work, and needs no LP built). The
+        // ball: the LP first, since the test seldom proves a cell that large.
+        if regular_first && regular_cell(s, &pose, angle_of_chord(chord)) {
+            self.regular += 1;
+            return true;
+        }
         if !Screen::build(
             &mut self.lp,
             s,
@@ -512,13 +519,6 @@ impl Screen {
         }
         if self.certified() {
             self.certified += 1;
-            return true;
-        }
-        // A cube of the branch and bound: the regularity test first (it proves most of the
-        // cubes the LP proves and more, for half an LP's work). The ball: the LP first,
-        // since the test seldom proves a cell that large.
-        if regular_first && regular_cell(s, &pose, angle_of_chord(chord)) {
-            self.regular += 1;
             return true;
         }
         let (mut x, mut basis) = ([0.0; MAXD], [NONE; MAXD]);
