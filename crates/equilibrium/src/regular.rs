@@ -67,6 +67,19 @@ pub fn regular_cell(s: &Setup, pose: &Pose, psi_max: f64) -> bool {
         return false;
     };
     let d = first_order(s, pose);
+    // ρ(G) ≥ G_ii ≥ ψ_max·|(C D)_ii|: a diagonal entry of the first-order term alone at 1
+    // or beyond already fails the test (most cells that fail, for a sixth of the work).
+    for i in 0..6 {
+        let row = c.row(i);
+        let mut q = 0.0;
+        for k in 0..3 {
+            let x = row.dot(&d.column(6 * k + i).transpose());
+            q += x * x;
+        }
+        if psi_max * q.sqrt() >= 1.0 {
+            return false;
+        }
+    }
     let ca = c * a;
     let cd = c * d;
     // Per row i of C: Σ_r |C_ir| over the force rows r < 3 and over the moment rows; with
