@@ -402,6 +402,33 @@ impl Screen {
         out.is_empty()
     }
 
+    /// Drops from `cubes` (all but the first, the cube a branch and bound stopped at) the
+    /// ones that [`regular_cell`] proves: they hold no equilibrium a solver could accept,
+    /// so a scan restricted to the rest finds what it finds in all of them.
+    pub fn drop_regular(
+        &mut self,
+        s: &Setup,
+        p: &Vector3<f64>,
+        cubes: &mut Vec<(Vector3<f64>, f64)>,
+    ) {
+        if cubes.len() < 2 {
+            return;
+        }
+        let mut keep = 1;
+        for i in 1..cubes.len() {
+            let (c, h) = cubes[i];
+            let held = Pose::new(s, p, &c)
+                .is_some_and(|pose| regular_cell(s, &pose, angle_of_chord(cube_chord(h))));
+            if held {
+                self.regular += 1;
+            } else {
+                cubes[keep] = (c, h);
+                keep += 1;
+            }
+        }
+        cubes.truncate(keep);
+    }
+
     /// Where the branch and bound stopped: the cube (`c`, `h`) and the stack's cubes that
     /// meet the ball of radius `theta`, into `out`.
     fn leave(&self, c: Vector3<f64>, h: f64, theta: f64, out: &mut Vec<(Vector3<f64>, f64)>) {

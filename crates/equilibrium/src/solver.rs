@@ -300,6 +300,7 @@ impl TiltSolver for FastSolver {
             self.stats.evals += evals;
             return Ok(Some(e));
         }
+        self.screen.drop_regular(s, p, &mut self.cubes);
         self.stats.scanned += 1;
         let spans = std::mem::take(&mut self.spans);
         let (dirs, table) = self.dirs.with_table(s, COARSE_SCAN.steps);
@@ -507,7 +508,7 @@ mod tests {
         let mut screen = Screen::new();
         let mut cubes = Vec::new();
         let (mut cases, mut found, mut full_evals, mut part_evals) = (0, 0, 0, 0);
-        let mut rest = 0usize;
+        let (mut rest, mut dropped) = (0usize, 0usize);
         for _ in 0..24 {
             let arr = r.arrangement(rng.below(total)).unwrap();
             let s = Setup::new(&r, &arr).unwrap();
@@ -523,18 +524,26 @@ mod tests {
                 let mut part = Rays::new(&s, &p, tol).within(&cubes, Vec::new());
                 let b = scan(&mut part, &dirs, &COARSE_SCAN, s.tilt_max);
                 assert_eq!(a, b, "{} at {p:?}", arr.id);
+                part_evals += part.evals;
+                rest += cubes.len();
+                // Without the cubes proved regular, as the solver scans.
+                let before = cubes.len();
+                screen.drop_regular(&s, &p, &mut cubes);
+                dropped += before - cubes.len();
+                let mut fewer = Rays::new(&s, &p, tol).within(&cubes, Vec::new());
+                let c = scan(&mut fewer, &dirs, &COARSE_SCAN, s.tilt_max);
+                assert_eq!(a, c, "{} at {p:?}, regular cubes dropped", arr.id);
                 cases += 1;
                 found += a.is_some() as u32;
                 full_evals += full.evals;
-                part_evals += part.evals;
-                rest += cubes.len();
             }
         }
         println!(
-            "{cases} scans ({found} found an equilibrium), {rest} cubes left; g evaluations \
-             {full_evals} full, {part_evals} restricted"
+            "{cases} scans ({found} found an equilibrium), {rest} cubes left, {dropped} of \
+             them regular; g evaluations {full_evals} full, {part_evals} restricted"
         );
         assert!(cases > 100 && found > 10, "{cases} scans, {found} found");
+        assert!(dropped > 20, "{dropped} regular cubes dropped");
         assert!(
             part_evals * 10 < full_evals * 9,
             "{part_evals} vs {full_evals}"
