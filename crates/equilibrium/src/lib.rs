@@ -31,6 +31,8 @@ pub mod screen;
 pub mod setup;
 pub mod solver;
 pub mod sqp;
+#[cfg(test)]
+mod test_support;
 pub mod verify;
 
 pub use pose::{Pose, exp_so3, log_so3, orthonormalize};

@@ -6,7 +6,7 @@
 //! ([`Setup::length`]). The verdicts then do not depend on the units of the config.
 
 use crate::setup::{MAX_CABLES, Setup};
-use nalgebra::{Matrix3, SMatrix, Vector3, Vector5, Vector6};
+use nalgebra::{Matrix3, Matrix6, SMatrix, Vector3, Vector5, Vector6};
 
 /// |g| / (Hadamard bound) below which the sign of g is rounding noise: the orientation is
 /// examined as a possible equilibrium instead.
@@ -272,6 +272,11 @@ impl Pose {
                 0.0
             }
         })
+    }
+
+    /// A = [M | w′] (scaled, 6 × 6; n_eff = 5: its first five columns are M's).
+    pub fn augmented(&self) -> Matrix6<f64> {
+        Matrix6::from_fn(|r, k| if k < 5 { self.m[(r, k)] } else { self.w[r] })
     }
 
     /// Effective column `k` of M (scaled), any k < n_eff.

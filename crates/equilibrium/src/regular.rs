@@ -62,7 +62,7 @@ pub fn regular_cell(s: &Setup, pose: &Pose, psi_max: f64) -> bool {
     let Some((bf, bm)) = second_order(s, pose, psi_max) else {
         return false;
     };
-    let a = Matrix6::from_fn(|r, k| if k < 5 { pose.m[(r, k)] } else { pose.w[r] });
+    let a = pose.augmented();
     let Some(c) = inverse(&a) else {
         return false;
     };
@@ -258,25 +258,13 @@ fn second_order(s: &Setup, pose: &Pose, psi_max: f64) -> Option<([f64; 6], [f64;
 mod tests {
     use super::*;
     use crate::pose::{exp_so3, log_so3};
+    use crate::test_support::unit;
     use cablespace_model::Robot;
     use cablespace_model::rng::Rng;
 
-    fn unit(rng: &mut Rng) -> Vector3<f64> {
-        loop {
-            let v = Vector3::new(rng.unit(), rng.unit(), rng.unit()) * 2.0 - Vector3::repeat(1.0);
-            let n = v.norm();
-            if n > 0.1 && n <= 1.0 {
-                return v / n;
-            }
-        }
-    }
-
     /// A = [M | w′] of `s` at `p` and orientation `rot`.
     fn matrix(s: &Setup, p: &Vector3<f64>, rot: &nalgebra::Matrix3<f64>) -> Option<Matrix6<f64>> {
-        let pose = Pose::at(s, p, rot)?;
-        Some(Matrix6::from_fn(|r, k| {
-            if k < 5 { pose.m[(r, k)] } else { pose.w[r] }
-        }))
+        Some(Pose::at(s, p, rot)?.augmented())
     }
 
     /// Random arrangements of the built-in robot, grid points and orientations within 10°.

@@ -42,12 +42,14 @@ pub struct Screen {
     pub rejected: u64,
     /// Of those, the points that needed the 27 cells.
     pub cells: u64,
-    /// LPs built (cells screened).
+    /// Cells screened (the balls and the branch and bounds' cubes; a cube the regularity
+    /// test proves builds no LP).
     pub lps: u64,
     /// Of those, the cells rejected by a Farkas certificate found without solving the LP.
     pub certified: u64,
-    /// Of those, the cells whose LP is feasible but where no orientation balances at all
-    /// ([`crate::regular::regular_cell`]).
+    /// Cells proved to hold no equilibrium at all ([`crate::regular::regular_cell`]): cubes
+    /// of the branch and bounds (before their LP), balls (after a feasible LP), and the
+    /// scans' undecided cubes ([`Screen::drop_regular`]; those are not counted in `lps`).
     pub regular: u64,
     /// Whether certificates are pooled (on by default; off, every cell's LP is solved: the
     /// tests' reference for the pool).
@@ -768,18 +770,9 @@ pub(crate) fn nearest_distance(c: &Vector3<f64>, h: f64) -> f64 {
 mod tests {
     use super::*;
     use crate::pose::exp_so3;
+    use crate::test_support::unit;
     use cablespace_model::Robot;
     use cablespace_model::rng::Rng;
-
-    fn unit(rng: &mut Rng) -> Vector3<f64> {
-        loop {
-            let v = Vector3::new(rng.unit(), rng.unit(), rng.unit()) * 2.0 - Vector3::repeat(1.0);
-            let n = v.norm();
-            if n > 0.1 && n <= 1.0 {
-                return v / n;
-            }
-        }
-    }
 
     /// The direction bound is sound and tight: a cable vector moved by at most s·ℓ turns its
     /// unit vector by at most `direction_chord(s)`, and a move on the tangent cone reaches it.

@@ -30,12 +30,12 @@ pub struct SolverStats {
     pub scanned: u64,
     /// Evaluations of the pose (columns, M, w′).
     pub evals: u64,
-    /// Screen LPs built (cells screened).
+    /// Cells screened ([`Screen::lps`]).
     pub lps: u64,
     /// Of those, the cells a pooled Farkas certificate rejected without solving the LP.
     pub certified: u64,
-    /// Of those, the cells proved to hold no equilibrium at all ([M | w′] nonsingular
-    /// throughout: [`crate::regular::regular_cell`]).
+    /// Cells proved to hold no equilibrium at all ([M | w′] nonsingular throughout:
+    /// [`Screen::regular`]).
     pub regular: u64,
 }
 

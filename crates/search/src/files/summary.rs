@@ -256,14 +256,15 @@ pub struct EquilibriumCounters {
     pub global_scans: u64,
     /// Evaluations of the pose.
     pub pose_evaluations: u64,
-    /// Screen LPs built: the ball and the cubes of the branch and bound, over all points.
+    /// Cells screened: the ball and the cubes of the branch and bound, over all points (a
+    /// cube the regularity test proves builds no LP).
     #[serde(default)]
     pub screen_cells: u64,
     /// Of those, the ones a pooled Farkas certificate rejected without solving the LP.
     #[serde(default)]
     pub screen_cells_certified: u64,
-    /// Of those, the ones proved to hold no equilibrium at all ([M | w′] nonsingular
-    /// throughout the cell).
+    /// Cells proved to hold no equilibrium at all ([M | w′] nonsingular throughout the
+    /// cell): of those above, and the scans' undecided cubes.
     #[serde(default)]
     pub screen_cells_regular: u64,
 }
