@@ -187,6 +187,7 @@ impl BlockScratch {
 
     /// Tabulates pool entry `k` of point `p` for `c` (or empties it), from the point's
     /// columns (`cx`, `amax`).
+    #[inline(always)]
     fn tabulate(&mut self, eval: &Evaluator, p: usize, k: usize, c: Option<&Certificate>) {
         let (nc, ne) = (self.nc, self.ne);
         let split = c.and_then(|c| SplitCert::new(c, eval.template(), eval.tol()));
@@ -312,6 +313,44 @@ impl Evaluator {
     /// when the block is complete.
     #[allow(clippy::too_many_arguments)]
     pub fn evaluate_block(
+        &self,
+        arrs: &[Arrangement],
+        algo: &mut dyn Feasibility,
+        sc: &mut BlockScratch,
+        threshold: Option<&AtomicU32>,
+        out: &mut Vec<Evaluation>,
+        cancel: &dyn Fn() -> bool,
+    ) -> Result<bool, BlockError> {
+        #[cfg(target_arch = "x86_64")]
+        #[allow(unsafe_code)]
+        if std::is_x86_feature_detected!("avx2") {
+            // SAFETY: this CPU has AVX2 (just checked).
+            return unsafe { self.evaluate_block_avx2(arrs, algo, sc, threshold, out, cancel) };
+        }
+        self.evaluate_block_body(arrs, algo, sc, threshold, out, cancel)
+    }
+
+    /// [`Evaluator::evaluate_block`] compiled for AVX2: the walk and the tabulation (inlined
+    /// here) on 4-wide vectors. The same operations in the same order (Rust never fuses or
+    /// reorders floating-point arithmetic), so the same results bit for bit.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    #[allow(clippy::too_many_arguments, unsafe_code)]
+    unsafe fn evaluate_block_avx2(
+        &self,
+        arrs: &[Arrangement],
+        algo: &mut dyn Feasibility,
+        sc: &mut BlockScratch,
+        threshold: Option<&AtomicU32>,
+        out: &mut Vec<Evaluation>,
+        cancel: &dyn Fn() -> bool,
+    ) -> Result<bool, BlockError> {
+        self.evaluate_block_body(arrs, algo, sc, threshold, out, cancel)
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn evaluate_block_body(
         &self,
         arrs: &[Arrangement],
         algo: &mut dyn Feasibility,
