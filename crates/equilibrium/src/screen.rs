@@ -79,7 +79,7 @@ pub struct Screen {
 pub const IDENTITY: [u8; 12] = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11];
 
 /// Certificates kept per arrangement.
-const POOL: usize = 16;
+const POOL: usize = 4;
 /// Ids of the screen LP's box bounds (its rows are 0..12).
 const LO_ID: usize = 16;
 const HI_ID: usize = 24;
