@@ -401,15 +401,40 @@ fn det(m: &Matrix6x5, w: &Vector6<f64>) -> f64 {
 /// diagonal multiplied in order, then the permutation's sign), so the value is the same bit
 /// for bit (tested), without nalgebra's generic views.
 pub(crate) fn det6(a: &mut [[f64; 6]; 6]) -> f64 {
-    // One elimination step per column, each with its sizes known at compile time (the
-    // loops unrolled and free of bounds checks; the arithmetic is the same).
     let mut odd = false;
-    elim_step::<0>(a, &mut odd);
-    elim_step::<1>(a, &mut odd);
-    elim_step::<2>(a, &mut odd);
-    elim_step::<3>(a, &mut odd);
-    elim_step::<4>(a, &mut odd);
-    elim_step::<5>(a, &mut odd);
+    for i in 0..6 {
+        let (mut piv, mut best) = (i, a[i][i].abs());
+        for r in i + 1..6 {
+            let v = a[i][r].abs();
+            if v > best {
+                (piv, best) = (r, v);
+            }
+        }
+        let diag = a[i][piv];
+        if diag == 0.0 {
+            continue;
+        }
+        if piv != i {
+            odd = !odd;
+            for col in a[i..].iter_mut() {
+                col.swap(i, piv);
+            }
+        }
+        let inv = 1.0 / diag;
+        for r in i + 1..6 {
+            a[i][r] *= inv;
+        }
+        // The pivot column borrowed, not copied (a copy per step cost a quarter of this
+        // function in store forwarding).
+        let (head, tail) = a.split_at_mut(i + 1);
+        let c = &head[i];
+        for col in tail.iter_mut() {
+            let p = col[i];
+            for r in i + 1..6 {
+                col[r] += -p * c[r];
+            }
+        }
+    }
     let mut res = 1.0;
     for (i, col) in a.iter().enumerate() {
         res *= col[i];
@@ -418,43 +443,6 @@ pub(crate) fn det6(a: &mut [[f64; 6]; 6]) -> f64 {
     // where a negation would flip its sign).
     #[allow(clippy::neg_multiply)]
     if odd { res * -1.0 } else { res }
-}
-
-/// Step `I` of [`det6`]: the pivot of column `I`, the row swap, the multipliers and the
-/// update of the columns after it.
-#[inline(always)]
-fn elim_step<const I: usize>(a: &mut [[f64; 6]; 6], odd: &mut bool) {
-    let (mut piv, mut best) = (I, a[I][I].abs());
-    for r in I + 1..6 {
-        let v = a[I][r].abs();
-        if v > best {
-            (piv, best) = (r, v);
-        }
-    }
-    let diag = a[I][piv];
-    if diag == 0.0 {
-        return;
-    }
-    if piv != I {
-        *odd = !*odd;
-        for col in a[I..].iter_mut() {
-            col.swap(I, piv);
-        }
-    }
-    let inv = 1.0 / diag;
-    for r in I + 1..6 {
-        a[I][r] *= inv;
-    }
-    // The pivot column borrowed, not copied (a copy per step cost a quarter of this
-    // function in store forwarding).
-    let (head, tail) = a.split_at_mut(I + 1);
-    let c = &head[I];
-    for col in tail.iter_mut() {
-        let p = col[I];
-        for r in I + 1..6 {
-            col[r] += -p * c[r];
-        }
-    }
 }
 
 /// det[m | w] divided by the product of the column norms (see [`Pose::g_normalised`]).

@@ -79,7 +79,7 @@ pub struct Screen {
 pub const IDENTITY: [u8; 12] = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11];
 
 /// Certificates kept per arrangement.
-const POOL: usize = 4;
+const POOL: usize = 16;
 /// Ids of the screen LP's box bounds (its rows are 0..12).
 const LO_ID: usize = 16;
 const HI_ID: usize = 24;
@@ -106,7 +106,6 @@ pub struct CellBand {
 impl CellBand {
     /// h(λ) = min over the box of (Mᵀλ − Eᵀ|λ|)·t̄ + λ·w − |λ|·b0 (the combination of the
     /// rows with the non-negative multipliers max(±λ_r, 0)), and a bound on its rounding.
-    #[inline(always)]
     pub fn value(&self, lambda: &Vector6<f64>) -> (f64, f64) {
         let (mut h, mut size) = (0.0, 0.0);
         for k in 0..self.n {
@@ -129,7 +128,6 @@ impl CellBand {
     /// Whether λ is a Farkas certificate of the LP's infeasibility: h(λ) > 0 by far more than
     /// its rounding (10⁻⁹ of the magnitudes summed). Then no t̄ in the box satisfies the rows
     /// (every such t̄ would give h(λ) ≤ 0), so the cell holds no balanced orientation.
-    #[inline(always)]
     pub fn certifies(&self, lambda: &Vector6<f64>) -> bool {
         let (h, size) = self.value(lambda);
         // Beyond rounding, and beyond what the LP's own tolerance (`eps` on each row scaled
@@ -191,7 +189,6 @@ impl Screen {
     /// `band`, for [`CellBand::certifies`]. The rows are pushed in `order` (row ids
     /// 2r + (σ < 0); [`IDENTITY`] is their natural order).
     #[allow(clippy::too_many_arguments)]
-    #[inline(always)]
     pub fn build(
         lp: &mut Lp,
         s: &Setup,
@@ -527,43 +524,6 @@ impl Screen {
         chord: f64,
         regular_first: bool,
     ) -> bool {
-        #[cfg(target_arch = "x86_64")]
-        #[allow(unsafe_code)]
-        if std::is_x86_feature_detected!("avx2") {
-            // SAFETY: this CPU has AVX2 (just checked).
-            return unsafe { self.rejects_cell_avx2(s, p, tol, center, chord, regular_first) };
-        }
-        self.rejects_cell_body(s, p, tol, center, chord, regular_first)
-    }
-
-    /// [`Screen::rejects_cell_in_order`] compiled for AVX2 (the LP's rows and the pooled
-    /// certificates' sums, inlined here, on 4-wide vectors): the same operations in the
-    /// same order, so the same verdict.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    #[allow(unsafe_code)]
-    unsafe fn rejects_cell_avx2(
-        &mut self,
-        s: &Setup,
-        p: &Vector3<f64>,
-        tol: f64,
-        center: &Vector3<f64>,
-        chord: f64,
-        regular_first: bool,
-    ) -> bool {
-        self.rejects_cell_body(s, p, tol, center, chord, regular_first)
-    }
-
-    #[inline(always)]
-    fn rejects_cell_body(
-        &mut self,
-        s: &Setup,
-        p: &Vector3<f64>,
-        tol: f64,
-        center: &Vector3<f64>,
-        chord: f64,
-        regular_first: bool,
-    ) -> bool {
         self.lps += 1;
         let Some(pose) = Pose::new(s, p, center) else {
             return false;
@@ -632,7 +592,6 @@ impl Screen {
 
     /// Whether a certificate of the pool ([`CellBand::certifies`]) proves the cell's LP
     /// infeasible without solving it.
-    #[inline(always)]
     fn certified(&mut self) -> bool {
         if !self.pooling {
             return false;
