@@ -80,6 +80,20 @@ pub fn regular_cell(s: &Setup, pose: &Pose, psi_max: f64) -> bool {
             return false;
         }
     }
+    contracts(&enclosure(&c, &a, &d, (&bf, &bm), psi_max))
+}
+
+/// G, the entrywise bound on E = I − C A(ψ) over the cell |ψ| ≤ `psi_max` (module docs):
+/// |I − C A_c| + ψ_max·(Σ_i (C D_i)²)^½ + |C|(ψ_max²/2·B + s), with the rounding of the
+/// products covered. `a` = A_c, `d` = [D_0 D_1 D_2], `b` = B (force rows, moment rows).
+fn enclosure(
+    c: &Matrix6<f64>,
+    a: &Matrix6<f64>,
+    d: &SMatrix<f64, 6, 18>,
+    b: (&[f64; 6], &[f64; 6]),
+    psi_max: f64,
+) -> [[f64; 6]; 6] {
+    let (bf, bm) = b;
     let ca = c * a;
     let cd = c * d;
     // Per row i of C: Σ_r |C_ir| over the force rows r < 3 and over the moment rows; with
@@ -106,7 +120,7 @@ pub fn regular_cell(s: &Setup, pose: &Pose, psi_max: f64) -> bool {
             g[i][j] = (id - ca[(i, j)]).abs() + psi_max * first + second * (1.0 + 1e-13) + round;
         }
     }
-    contracts(&g)
+    g
 }
 
 /// An approximate inverse of `a` by Gauss–Jordan elimination with partial pivoting; `None`
@@ -358,6 +372,69 @@ mod tests {
             }
         }
         assert!(ratio > 0.05, "the bound is loose everywhere: {ratio}");
+    }
+
+    /// The enclosure the proof rests on: |I − C A(ψ)| ≤ G entrywise for every ψ of the cell.
+    /// Checked where it is tightest: for each entry, at the two orientations ψ = ±ψ_max·v/|v|
+    /// that attain its first-order bound (v = ((C D_0)_jk, (C D_1)_jk, (C D_2)_jk)), and at
+    /// random orientations of the cell. At the first of those the second-order part of E
+    /// often goes beyond the first-order bound (counted), so a G without the second-order
+    /// term, or with a smaller first-order one, fails here.
+    #[test]
+    fn the_enclosure_holds_at_the_worst_orientations() {
+        let mut rng = Rng::new(23);
+        let (mut checked, mut beyond_first) = (0, 0);
+        for (s, p, phi) in cases(29, 300) {
+            let Some(pose) = Pose::new(&s, &p, &phi) else {
+                continue;
+            };
+            let psi = 0.02 + 0.28 * rng.unit();
+            let Some((bf, bm)) = second_order(&s, &pose, psi) else {
+                continue;
+            };
+            let a = pose.augmented();
+            let Some(c) = inverse(&a) else {
+                continue;
+            };
+            let d = first_order(&s, &pose);
+            let g = enclosure(&c, &a, &d, (&bf, &bm), psi);
+            let (ca, cd) = (c * a, c * d);
+            let mut at = |w: &Vector3<f64>, j: usize, k: usize| -> Option<f64> {
+                let e = Matrix6::identity() - c * matrix(&s, &p, &(exp_so3(w) * pose.rot))?;
+                assert!(
+                    e[(j, k)].abs() <= g[j][k],
+                    "|E[{j},{k}]| = {} > G = {} at |ψ| = {} of {psi}",
+                    e[(j, k)].abs(),
+                    g[j][k],
+                    w.norm()
+                );
+                checked += 1;
+                Some(e[(j, k)].abs())
+            };
+            for j in 0..6 {
+                for k in 0..6 {
+                    let v = Vector3::new(cd[(j, k)], cd[(j, 6 + k)], cd[(j, 12 + k)]);
+                    if v.norm() > 0.0 {
+                        let id = if j == k { 1.0 } else { 0.0 };
+                        let first = (id - ca[(j, k)]).abs() + psi * v.norm();
+                        for sign in [1.0, -1.0] {
+                            if at(&(v * (sign * psi / v.norm())), j, k)
+                                .is_some_and(|x| x > first * (1.0 + 1e-9))
+                            {
+                                beyond_first += 1;
+                            }
+                        }
+                    }
+                    let w = unit(&mut rng) * psi * rng.unit().cbrt();
+                    at(&w, j, k);
+                }
+            }
+        }
+        assert!(checked > 20_000, "{checked} entries checked");
+        assert!(
+            beyond_first > 1_000,
+            "{beyond_first} entries beyond the first-order bound"
+        );
     }
 
     /// Soundness where it matters most: a cell that contains a singular orientation (a
