@@ -146,6 +146,51 @@ fn search_path_with_certificates_across_arrangements_agrees_with_reference() {
 /// per-point certificate pools carried from block to block) gives exactly the N_S of one
 /// arrangement at a time, in both modes, from a cold pool and from a pool filled by a
 /// block of other anchors; and the pools do decide most points.
+/// The AVX2 build of the block walk (chosen at run time on CPUs that have it) and the
+/// portable one give the same evaluations and the same counters, block after block with the
+/// pools carried over.
+#[test]
+fn block_evaluation_is_the_same_with_and_without_avx2() {
+    use cablespace::feasibility::{DEFAULT_ALGORITHM, by_name};
+    use cablespace::search::BlockScratch;
+    use cablespace::search::search::chunk_len;
+    let robot = Robot::preset("ls2n-psw")
+        .unwrap()
+        .with_overrides(&["workspace.divisions=[6, 6, 6]".parse().unwrap()])
+        .unwrap();
+    let chunk = chunk_len(&robot);
+    let never = || false;
+    for mode in [Mode::Hybrid, Mode::Platform] {
+        let eval = Evaluator::new(&robot, mode, &robot.workspace.grid, DEFAULT_TOL);
+        let (mut sa, mut sb) = (BlockScratch::new(&eval), BlockScratch::new(&eval));
+        let (mut aa, mut ab) = (
+            by_name(DEFAULT_ALGORITHM).unwrap(),
+            by_name(DEFAULT_ALGORITHM).unwrap(),
+        );
+        let (mut oa, mut ob) = (Vec::new(), Vec::new());
+        for c in [3u64, 1677, 1678, 40] {
+            let arrs: Vec<_> = (c * chunk..(c + 1) * chunk)
+                .map(|id| robot.arrangement(id).unwrap())
+                .collect();
+            assert!(
+                eval.evaluate_block(&arrs, aa.as_mut(), &mut sa, None, &mut oa, &never)
+                    .unwrap()
+            );
+            assert!(
+                eval.evaluate_block_portable(&arrs, ab.as_mut(), &mut sb, None, &mut ob, &never)
+                    .unwrap()
+            );
+            assert_eq!(oa, ob, "{mode} mode, block {c}");
+            assert_eq!(sa.stats, sb.stats, "{mode} mode, block {c}: counters");
+            assert_eq!(
+                aa.stats(),
+                ab.stats(),
+                "{mode} mode, block {c}: algorithm counters"
+            );
+        }
+    }
+}
+
 #[test]
 fn block_evaluation_equals_one_arrangement_at_a_time() {
     use cablespace::feasibility::{DEFAULT_ALGORITHM, by_name};

@@ -348,6 +348,21 @@ impl Evaluator {
         self.evaluate_block_body(arrs, algo, sc, threshold, out, cancel)
     }
 
+    /// [`Evaluator::evaluate_block`] without the AVX2 path, whatever the CPU: what a CPU
+    /// without AVX2 runs (the tests compare both).
+    #[allow(clippy::too_many_arguments)]
+    pub fn evaluate_block_portable(
+        &self,
+        arrs: &[Arrangement],
+        algo: &mut dyn Feasibility,
+        sc: &mut BlockScratch,
+        threshold: Option<&AtomicU32>,
+        out: &mut Vec<Evaluation>,
+        cancel: &dyn Fn() -> bool,
+    ) -> Result<bool, BlockError> {
+        self.evaluate_block_body(arrs, algo, sc, threshold, out, cancel)
+    }
+
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     fn evaluate_block_body(
