@@ -275,6 +275,12 @@ def ray_search(
                 parts.append(part)
                 bar.update(part)
     except BaseException:
+        # Only the tasks not finished yet are cancelled: Ray (2.61 here) can abort the
+        # driver when a cancel races with a task's completion (a failed internal check,
+        # "Tried to complete task that was not pending"; ray-project/ray#54846), so the
+        # window is kept to the tasks still running or queued.
+        if pending:
+            _, pending = ray.wait(pending, num_returns=len(pending), timeout=0)
         for ref in pending:
             ray.cancel(ref)
         raise

@@ -243,20 +243,60 @@ def test_ray_task_errors_keep_their_type(ray_cluster: Any, robot: Robot) -> None
     assert part.shard == "0/1" and len(part) == 1
 
 
-def test_ray_ctrl_c_cancels_the_tasks(ray_cluster: Any, robot: Robot) -> None:
-    if threading.current_thread() is not threading.main_thread():
-        pytest.skip("signals are delivered to the main thread only")
-    if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
-        pytest.skip("SIGINT is ignored in this process (started in the background without job control)")
-    timer = threading.Timer(0.5, lambda: os.kill(os.getpid(), signal.SIGINT))
-    t0 = time.monotonic()
-    timer.start()
-    try:
-        with pytest.raises(KeyboardInterrupt):
-            distributed.ray_search(robot, shards=64, divisions=3, progress=False)
-    finally:
-        timer.cancel()
-    assert time.monotonic() - t0 < 0.5 + 1.5
-    # The cluster is usable afterwards (the cancelled tasks do not hold it).
-    res = distributed.ray_search(robot, shards=2, top=3, divisions=0, single_candidates=REDUCED, progress=False)
-    np.testing.assert_array_equal(res.id, robot.search(3, divisions=0, single_candidates=REDUCED).id)
+# The Ctrl-C scenario runs in a process of its own: Ray can abort its driver process when a
+# cancel races with a task's completion (its internal check "Tried to complete task that was
+# not pending", ray-project/ray#54846), and that must not take the whole test session down.
+RAY_CTRL_C = r"""
+import os, signal, sys, threading, time
+import numpy as np
+import ray
+from cablespace import Robot, distributed
+os.environ["RAY_USAGE_STATS_ENABLED"] = "0"
+ray.init(num_cpus=2, include_dashboard=False, _node_ip_address="127.0.0.1",
+         log_to_driver=False, configure_logging=False)
+robot = Robot.preset()
+timer = threading.Timer(0.5, lambda: os.kill(os.getpid(), signal.SIGINT))
+t0 = time.monotonic()
+timer.start()
+try:
+    distributed.ray_search(robot, shards=64, divisions=3, progress=False)
+    sys.exit("not interrupted")
+except KeyboardInterrupt:
+    pass
+finally:
+    timer.cancel()
+took = time.monotonic() - t0
+assert took < 0.5 + 1.5, took
+# The cluster is usable afterwards (the cancelled tasks do not hold it).
+reduced = ["R1", "R6", "R11"]
+res = distributed.ray_search(robot, shards=2, top=3, divisions=0, single_candidates=reduced, progress=False)
+np.testing.assert_array_equal(res.id, robot.search(3, divisions=0, single_candidates=reduced).id)
+ray.shutdown()
+print("ok")
+"""
+
+
+def test_ray_ctrl_c_cancels_the_tasks(ray_cluster: Any) -> None:
+    import subprocess
+    import sys
+
+    # A process of its own, started with SIGINT at its default handler (Python's
+    # KeyboardInterrupt) whatever this one's; tried twice when Ray itself aborts (SIGABRT)
+    # on the race above, so that a flaw of ours (which fails every time) still fails.
+    env = dict(os.environ, RAY_USAGE_STATS_ENABLED="0")
+    outcomes = []
+    for _ in range(2):
+        run = subprocess.run(
+            [sys.executable, "-c", RAY_CTRL_C],
+            capture_output=True,
+            text=True,
+            timeout=300,
+            env=env,
+            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.default_int_handler),
+        )
+        if run.returncode == 0 and run.stdout.strip().endswith("ok"):
+            return
+        outcomes.append(f"exit {run.returncode}\n{run.stdout[-2000:]}\n{run.stderr[-4000:]}")
+        if run.returncode != -signal.SIGABRT:
+            break
+    pytest.fail("the Ray Ctrl-C run failed:\n" + "\n---\n".join(outcomes))
