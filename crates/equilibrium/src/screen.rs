@@ -319,7 +319,7 @@ impl Screen {
     /// [`Screen::rejects`]).
     pub fn rejects_ball(&mut self, s: &Setup, p: &Vector3<f64>, tol: f64) -> bool {
         self.tested += 1;
-        self.begin(s);
+        let _ = self.begin(s);
         let theta = s.tilt_max * (1.0 + 1e-9);
         let whole = 2.0 * (theta / 2.0).min(std::f64::consts::FRAC_PI_2).sin();
         let r = self.rejects_cell_in_order(s, p, tol, &Vector3::zeros(), whole, false);
@@ -366,7 +366,7 @@ impl Screen {
         let h0 = theta / 3.0;
         self.stack.clear();
         out.clear();
-        self.begin(s);
+        let _ = self.begin(s);
         // Popped centre cube first: the likeliest to hold an equilibrium.
         for k in (0..27).filter(|&k| k != 13).chain([13]) {
             self.stack.push((grid_cube(k, 2.0 * h0), h0, 0));
@@ -460,7 +460,7 @@ impl Screen {
     ) -> bool {
         let theta = s.tilt_max * (1.0 + 1e-9);
         let h0 = theta / 3.0;
-        self.begin(s);
+        let _ = self.begin(s);
         // The grid cube nearest the hint, then the child on the hint's side, as the branch
         // and bound computes them.
         let side = |x: f64| {
@@ -569,8 +569,9 @@ impl Screen {
         !feasible
     }
 
-    /// Clears the pool when `s` is another arrangement than the pool's.
-    fn begin(&mut self, s: &Setup) {
+    /// Resets the pool, the stop hint and the row order when `s` is another arrangement
+    /// than theirs; whether it did.
+    pub(crate) fn begin(&mut self, s: &Setup) -> bool {
         let mut same = true;
         for j in 0..crate::setup::MAX_CABLES {
             let k = if j < s.n {
@@ -588,6 +589,7 @@ impl Screen {
             self.last_stop = None;
             self.order = IDENTITY;
         }
+        !same
     }
 
     /// Whether a certificate of the pool ([`CellBand::certifies`]) proves the cell's LP

@@ -221,6 +221,8 @@ pub struct FastSolver {
     cubes: Vec<(Vector3<f64>, f64)>,
     /// Scratch of the restricted scan ([`Rays::within`]).
     spans: Vec<(f64, f64)>,
+    /// Whether the last point solved was feasible (a hint for the order of the stages).
+    last_found: bool,
 }
 
 /// Splits of the branch and bound over the tilt ball (cells of side 2θ_max/3/2^depth).
@@ -240,6 +242,7 @@ impl FastSolver {
             found: Vec::new(),
             cubes: Vec::new(),
             spans: Vec::new(),
+            last_found: false,
         }
     }
 }
@@ -268,9 +271,47 @@ impl TiltSolver for FastSolver {
         if s.n_eff >= 6 {
             return Ok(self.solve_region(s, p, tol));
         }
+        // The hint is the arrangement's own: reset with the screen's state when the
+        // arrangement changes, so that the counters do not depend on the thread count.
+        if self.screen.begin(s) {
+            self.last_found = false;
+        }
         if self.screen.rejects_ball(s, p, tol) {
             self.stats.screened += 1;
+            self.last_found = false;
             return Ok(None);
+        }
+        let found = self.solve_unscreened(s, p, tol);
+        self.last_found = found.is_some();
+        Ok(found)
+    }
+
+    fn stats(&self) -> SolverStats {
+        SolverStats {
+            lps: self.screen.lps,
+            certified: self.screen.certified,
+            regular: self.screen.regular,
+            ..self.stats
+        }
+    }
+}
+
+impl FastSolver {
+    /// [`TiltSolver::solve`] for n_eff = 5 after the ball screen left the point.
+    fn solve_unscreened(&mut self, s: &Setup, p: &Vector3<f64>, tol: f64) -> Option<Equilibrium> {
+        let mut evals = 0;
+        // After a feasible point (the previous one solved: feasible points come in
+        // clusters), SQP first: where it settles the point the branch and bound, which
+        // cannot prove it, is spared. A proof and an accepted SQP answer cannot both exist,
+        // so the order changes no answer.
+        let sqp_first = self.last_found;
+        if sqp_first
+            && let Local::Converged(e) = sqp::solve(s, p, &Vector3::zeros(), &mut evals)
+            && e.counts(s, tol)
+        {
+            self.stats.local += 1;
+            self.stats.evals += evals;
+            return Some(e);
         }
         // Branch and bound: every cell of the tilt ball rejected proves the point infeasible;
         // otherwise the scan below samples only the cubes it left undecided. It runs before
@@ -290,15 +331,16 @@ impl TiltSolver for FastSolver {
         {
             self.stats.screened += 1;
             self.stats.cells += 1;
-            return Ok(None);
+            self.stats.evals += evals;
+            return None;
         }
-        let mut evals = 0;
-        if let Local::Converged(e) = sqp::solve(s, p, &Vector3::zeros(), &mut evals)
+        if !sqp_first
+            && let Local::Converged(e) = sqp::solve(s, p, &Vector3::zeros(), &mut evals)
             && e.counts(s, tol)
         {
             self.stats.local += 1;
             self.stats.evals += evals;
-            return Ok(Some(e));
+            return Some(e);
         }
         self.screen.drop_regular(s, p, &mut self.cubes);
         self.stats.scanned += 1;
@@ -312,16 +354,7 @@ impl TiltSolver for FastSolver {
         self.spans = rays.spans;
         let answer = found.map(|e| polish(s, p, tol, e, &mut evals));
         self.stats.evals += evals;
-        Ok(answer.filter(|e| e.counts(s, tol)))
-    }
-
-    fn stats(&self) -> SolverStats {
-        SolverStats {
-            lps: self.screen.lps,
-            certified: self.screen.certified,
-            regular: self.screen.regular,
-            ..self.stats
-        }
+        answer.filter(|e| e.counts(s, tol))
     }
 }
 
