@@ -367,9 +367,19 @@ impl Screen {
         self.stack.clear();
         out.clear();
         let _ = self.begin(s);
-        // Popped centre cube first: the likeliest to hold an equilibrium.
-        for k in (0..27).filter(|&k| k != 13).chain([13]) {
-            self.stack.push((grid_cube(k, 2.0 * h0), h0, 0));
+        // The cubes nearest the aim popped first, the likeliest to hold an equilibrium: the
+        // cube where the previous point's branch and bound stopped (the surface of balance
+        // moves little between neighbouring points), else the centre. A proof visits every
+        // cube whatever the order, so the order changes only where a failing run stops.
+        let aim = self.last_stop.unwrap_or_else(Vector3::zeros);
+        let mut top = [(Vector3::zeros(), 0.0f64); 27];
+        for (k, t) in top.iter_mut().enumerate() {
+            let c = grid_cube(k, 2.0 * h0);
+            *t = (c, (c - aim).norm_squared());
+        }
+        top.sort_by(|a, b| b.1.total_cmp(&a.1));
+        for (c, _) in top {
+            self.stack.push((c, h0, 0));
         }
         let mut lps = 0;
         while let Some((c, h, d)) = self.stack.pop() {
@@ -391,10 +401,10 @@ impl Screen {
                 return false;
             }
             let q = h / 2.0;
-            // Children nearest the origin popped first.
+            // Children nearest the aim popped first.
             let mut kids = [(Vector3::zeros(), 0.0f64); 8];
             for (kid, kc) in kids.iter_mut().zip(children(&c, q)) {
-                *kid = (kc, kc.norm());
+                *kid = (kc, (kc - aim).norm_squared());
             }
             kids.sort_by(|a, b| b.1.total_cmp(&a.1));
             for (kc, _) in kids {
