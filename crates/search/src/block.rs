@@ -258,7 +258,9 @@ impl BlockScratch {
     }
 
     /// Adds `c` to the pool of point `p` (replacing the least recently used entry) and
-    /// seeds its prefix sums along `exits`. No-op when it is pooled already.
+    /// seeds its prefix sums along `exits`. No-op when it is pooled already. Inlined into
+    /// the walk, so that the AVX2 copy of the walk tabulates with AVX2 too.
+    #[inline(always)]
     fn insert(&mut self, eval: &Evaluator, p: usize, c: &Certificate, exits: &[usize]) {
         let base = p * POOL;
         if self.certs[base..base + POOL].contains(&Some(*c)) {

@@ -261,6 +261,15 @@ impl SearchState {
         (evaluated, pruned)
     }
 
+    /// The arrangements this state answers for that were pruned: [`SearchState::answered`]'s
+    /// second count, listing only the pruned orbits.
+    pub fn pruned(&self) -> u64 {
+        self.own()
+            .filter(|&(_, c)| c == PRUNED)
+            .map(|(id, _)| self.members(id).len() as u64)
+            .sum()
+    }
+
     /// Representatives (or, without symmetry, arrangements) of the shard's chunks.
     pub fn representatives(&self) -> u64 {
         self.counts.iter().filter(|&&c| c != ORBIT).count() as u64
@@ -744,5 +753,12 @@ pub fn run(
 /// The ranking of a complete state: (id, N_S) sorted by N_S descending, then id ascending;
 /// the first K with `top`.
 pub fn ranking(state: &SearchState, top: Option<usize>) -> Vec<(u64, u32)> {
-    crate::merge::merge_rows(state.evaluated().collect(), |r| (r.1, r.0), top)
+    rank_rows(state.evaluated().collect(), top)
+}
+
+/// [`ranking`] of rows already taken from [`SearchState::evaluated`] (listing the orbits'
+/// members costs a decoding per arrangement: a caller that needs the rows twice lists them
+/// once).
+pub fn rank_rows(rows: Vec<(u64, u32)>, top: Option<usize>) -> Vec<(u64, u32)> {
+    crate::merge::merge_rows(rows, |r| (r.1, r.0), top)
 }

@@ -7,7 +7,7 @@ use super::summary::{
 };
 use super::{BEST_WORKSPACE, CHECKPOINT, FilesError, RANKING, RANKING_HEADER, SUMMARY};
 use crate::eval::Evaluator;
-use crate::search::{SearchRun, Shard, ranking};
+use crate::search::{SearchRun, Shard, rank_rows};
 use crate::workspace::{Workspace, workspace};
 use cablespace_feasibility::by_name;
 use cablespace_model::{Mode, Robot};
@@ -202,7 +202,10 @@ pub fn write_results(dir: &Path, ctx: &ResultsContext<'_>) -> Result<Summary, Fi
     let robot = eval.robot();
     let state = &ctx.run.state;
     let points = eval.grid().len();
-    let ranked = ranking(state, ctx.key.top);
+    // The orbits' members listed once, for the ranking and the summary.
+    let rows: Vec<(u64, u32)> = state.evaluated().collect();
+    let evaluated: Vec<u32> = rows.iter().map(|&(_, n)| n).collect();
+    let ranked = rank_rows(rows, ctx.key.top);
     let tilt = |id: u64| state.mean_tilt_deg(id);
     let tilt_column: Option<&dyn Fn(u64) -> Option<f64>> =
         (eval.mode() == Mode::Equilibrium).then_some(&tilt);
@@ -231,8 +234,7 @@ pub fn write_results(dir: &Path, ctx: &ResultsContext<'_>) -> Result<Summary, Fi
         }
         None => None,
     };
-    let evaluated: Vec<u32> = state.evaluated().map(|(_, n)| n).collect();
-    let pruned = state.answered().1;
+    let pruned = state.pruned();
     let summary = summary(
         ctx,
         ranked.len(),
