@@ -261,6 +261,36 @@ impl SearchState {
         (evaluated, pruned)
     }
 
+    /// [`SearchState::evaluated`] listed by `threads` at once (the orbits' members cost a
+    /// decoding each); the same rows in the same order.
+    pub fn evaluated_rows(&self, threads: usize) -> Vec<(u64, u32)> {
+        use rayon::prelude::*;
+        const BATCH: usize = 1 << 14;
+        let own: Vec<(u64, u32)> = self
+            .own()
+            .filter(|&(_, c)| c != PRUNED && c != PENDING && c != ORBIT)
+            .collect();
+        let list = |rows: &[(u64, u32)]| -> Vec<(u64, u32)> {
+            rows.iter()
+                .flat_map(|&(id, c)| self.members(id).into_iter().map(move |m| (m, c)))
+                .collect()
+        };
+        let pool = (threads > 1 && own.len() > BATCH)
+            .then(|| {
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .build()
+                    .ok()
+            })
+            .flatten();
+        match pool {
+            Some(pool) => {
+                pool.install(|| own.par_chunks(BATCH).map(list).collect::<Vec<_>>().concat())
+            }
+            None => list(&own),
+        }
+    }
+
     /// The arrangements this state answers for that were pruned: [`SearchState::answered`]'s
     /// second count, listing only the pruned orbits.
     pub fn pruned(&self) -> u64 {
@@ -761,4 +791,61 @@ pub fn ranking(state: &SearchState, top: Option<usize>) -> Vec<(u64, u32)> {
 /// once).
 pub fn rank_rows(rows: Vec<(u64, u32)>, top: Option<usize>) -> Vec<(u64, u32)> {
     crate::merge::merge_rows(rows, |r| (r.1, r.0), top)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use cablespace_model::{Mode, Robot};
+
+    /// A shard of the built-in robot's state with its mirror: representatives get a count
+    /// of their own, their images [`ORBIT`], a few [`PRUNED`] or [`PENDING`].
+    fn mirrored_state() -> SearchState {
+        let robot = Robot::preset("ls2n-psw").unwrap();
+        let sym = Arc::new(Symmetry::detect(
+            &robot,
+            Mode::Hybrid,
+            &robot.workspace.grid,
+        ));
+        assert_eq!(sym.order(), 2);
+        let total = robot.arrangements().count();
+        let shard = Shard {
+            index: 3,
+            count: 16,
+        };
+        let mut st = SearchState::new(total, chunk_len(&robot), shard).with_symmetry(Some(sym));
+        let ids: Vec<u64> = st.own().map(|(id, _)| id).collect();
+        for (k, id) in ids.into_iter().enumerate() {
+            st.counts[k] = if !st.is_representative(id) {
+                ORBIT
+            } else if id.is_multiple_of(101) {
+                PRUNED
+            } else if id.is_multiple_of(103) {
+                PENDING
+            } else {
+                (id % 97) as u32
+            };
+        }
+        st
+    }
+
+    /// The rows listed by several threads are the rows of the sequential listing, in its
+    /// order (the ranking and the summary's histogram are built from them).
+    #[test]
+    fn evaluated_rows_are_the_same_for_any_thread_count() {
+        let st = mirrored_state();
+        let rows: Vec<(u64, u32)> = st.evaluated().collect();
+        assert!(rows.len() > 80_000, "{} rows: several batches", rows.len());
+        for threads in [1, 2, 3] {
+            assert_eq!(st.evaluated_rows(threads), rows, "{threads} threads");
+        }
+        let pruned: u64 = st
+            .own()
+            .filter(|&(_, c)| c == PRUNED)
+            .map(|(id, _)| st.members(id).len() as u64)
+            .sum();
+        assert!(pruned > 0);
+        assert_eq!(st.pruned(), pruned);
+        assert_eq!(st.answered().1, pruned);
+    }
 }

@@ -58,49 +58,83 @@ pub fn ranking_rows(robot: &Robot, rows: &[(u64, u32)], points: usize) -> Vec<Ra
         .collect()
 }
 
-/// Writes `ranking.csv` for `ranked` ((id, N_S) in order) atomically, row by row: the full
-/// ranking of 1.45 M arrangements never sits in memory as text or as [`RankingRow`]s.
+/// Rows of `ranking.csv` formatted per batch: the threads format a group of batches at
+/// once, written in order before the next group, so that at most a group of text is held.
+const RANKING_BATCH: usize = 1 << 14;
+
+/// Writes `ranking.csv` for `ranked` ((id, N_S) in order) atomically: the full ranking of
+/// 1.45 M arrangements never sits in memory as text or as [`RankingRow`]s. `threads`
+/// format batches of rows at once (the file is the same for any count).
 pub fn write_ranking(
     path: &Path,
     robot: &Robot,
     ranked: &[(u64, u32)],
     points: usize,
-    mean_tilt: Option<&dyn Fn(u64) -> Option<f64>>,
+    mean_tilt: Option<&(dyn Fn(u64) -> Option<f64> + Sync)>,
+    threads: usize,
 ) -> Result<(), FilesError> {
+    use rayon::prelude::*;
     use std::io::Write;
     let mut f = cablespace_output::atomic::AtomicFile::create(path)?;
     let io = |f: &cablespace_output::atomic::AtomicFile, e| FilesError::Output(f.error(e));
-    let mut line = String::with_capacity(128);
     let n_loop_cables = 2 * robot.loops.len();
     match mean_tilt {
         Some(_) => writeln!(f, "{RANKING_HEADER},mean_tilt_deg"),
         None => writeln!(f, "{RANKING_HEADER}"),
     }
     .map_err(|e| io(&f, e))?;
-    for (r, &(id, n)) in ranked.iter().enumerate() {
-        let arr = robot.arrangement(id).expect("id in range");
-        line.clear();
-        push_ranking_line(
-            &mut line,
-            r as u64 + 1,
-            id,
-            arr.anchors[n_loop_cables..]
-                .iter()
-                .map(|&a| robot.anchors[a].name.as_str()),
-            arr.exits.iter().map(|&e| robot.exits[e].name.as_str()),
-            n,
-            n as f64 / points as f64,
-        );
-        if let Some(tilt) = mean_tilt {
-            // The line ends with its line break: put the column before it.
-            line.pop();
-            line.push(',');
-            if let Some(t) = tilt(id) {
-                line.push_str(&fmt_f64(t).expect("mean tilt is finite"));
+    // Rows `first..` of the ranking as text.
+    let format = |first: usize, rows: &[(u64, u32)]| -> String {
+        let mut text = String::with_capacity(rows.len() * 72);
+        for (r, &(id, n)) in rows.iter().enumerate() {
+            let arr = robot.arrangement(id).expect("id in range");
+            push_ranking_line(
+                &mut text,
+                (first + r) as u64 + 1,
+                id,
+                arr.anchors[n_loop_cables..]
+                    .iter()
+                    .map(|&a| robot.anchors[a].name.as_str()),
+                arr.exits.iter().map(|&e| robot.exits[e].name.as_str()),
+                n,
+                n as f64 / points as f64,
+            );
+            if let Some(tilt) = mean_tilt {
+                // The line ends with its line break: put the column before it.
+                text.pop();
+                text.push(',');
+                if let Some(t) = tilt(id) {
+                    text.push_str(&fmt_f64(t).expect("mean tilt is finite"));
+                }
+                text.push('\n');
             }
-            line.push('\n');
         }
-        f.write_all(line.as_bytes()).map_err(|e| io(&f, e))?;
+        text
+    };
+    let threads = threads.max(1);
+    let pool = (threads > 1 && ranked.len() > RANKING_BATCH)
+        .then(|| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .ok()
+        })
+        .flatten();
+    let group = RANKING_BATCH * 2 * threads;
+    for (g, rows) in ranked.chunks(group).enumerate() {
+        let first = g * group;
+        let texts: Vec<String> = match &pool {
+            Some(pool) => pool.install(|| {
+                rows.par_chunks(RANKING_BATCH)
+                    .enumerate()
+                    .map(|(b, batch)| format(first + b * RANKING_BATCH, batch))
+                    .collect()
+            }),
+            None => vec![format(first, rows)],
+        };
+        for t in &texts {
+            f.write_all(t.as_bytes()).map_err(|e| io(&f, e))?;
+        }
     }
     f.commit()?;
     Ok(())
@@ -203,13 +237,20 @@ pub fn write_results(dir: &Path, ctx: &ResultsContext<'_>) -> Result<Summary, Fi
     let state = &ctx.run.state;
     let points = eval.grid().len();
     // The orbits' members listed once, for the ranking and the summary.
-    let rows: Vec<(u64, u32)> = state.evaluated().collect();
+    let rows = state.evaluated_rows(ctx.run.threads);
     let evaluated: Vec<u32> = rows.iter().map(|&(_, n)| n).collect();
     let ranked = rank_rows(rows, ctx.key.top);
     let tilt = |id: u64| state.mean_tilt_deg(id);
-    let tilt_column: Option<&dyn Fn(u64) -> Option<f64>> =
+    let tilt_column: Option<&(dyn Fn(u64) -> Option<f64> + Sync)> =
         (eval.mode() == Mode::Equilibrium).then_some(&tilt);
-    write_ranking(&dir.join(RANKING), robot, &ranked, points, tilt_column)?;
+    write_ranking(
+        &dir.join(RANKING),
+        robot,
+        &ranked,
+        points,
+        tilt_column,
+        ctx.run.threads,
+    )?;
     // Only the best row is needed as a struct (summary, best workspace).
     let rows = ranking_rows(robot, &ranked[..ranked.len().min(1)], points);
     let best_ws = match rows.first() {
@@ -364,5 +405,42 @@ fn summary(
                     .reduce(f64::max)
             }),
         }),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `ranking.csv` written by several threads (over several groups of batches) is the
+    /// file written by one, and the text of [`ranking_csv`] (the other writer).
+    #[test]
+    fn the_ranking_file_is_the_same_for_any_thread_count() {
+        let robot = Robot::preset("ls2n-psw").unwrap();
+        let points = 1331;
+        let n = 5 * RANKING_BATCH + 17;
+        let ranked: Vec<(u64, u32)> = (0..n as u64)
+            .map(|k| ((k * 7919) % 1_451_520, ((n as u64 - k) % 1332) as u32))
+            .collect();
+        let dir = std::env::temp_dir().join(format!("cs-ranking-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let expected = ranking_csv(&ranking_rows(&robot, &ranked, points));
+        for threads in [1, 2, 3] {
+            let path = dir.join(format!("ranking-{threads}.csv"));
+            write_ranking(&path, &robot, &ranked, points, None, threads).unwrap();
+            let text = std::fs::read_to_string(&path).unwrap();
+            assert_eq!(text.lines().count(), n + 1);
+            assert!(text == expected, "{threads} threads: the file differs");
+        }
+        // With the tilt column, one thread against three.
+        let tilt = |id: u64| (!id.is_multiple_of(3)).then(|| (id % 1000) as f64 / 100.0);
+        let mut files = Vec::new();
+        for threads in [1, 3] {
+            let path = dir.join(format!("tilt-{threads}.csv"));
+            write_ranking(&path, &robot, &ranked, points, Some(&tilt), threads).unwrap();
+            files.push(std::fs::read(&path).unwrap());
+        }
+        assert!(files[0] == files[1]);
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }
