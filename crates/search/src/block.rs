@@ -591,22 +591,24 @@ impl Evaluator {
 /// certificate from the previous point holds more often: on `--shard 0/24`, 7.7 % fewer
 /// full solves than in index order). Any order gives the same counts.
 fn walk_order(divisions: [u32; 3], np: usize) -> Vec<usize> {
+    (0..np)
+        .map(|step| serpentine(divisions, np, step))
+        .collect()
+}
+
+/// Point `step` of [`walk_order`] (the equilibrium mode walks the grid alike, point by
+/// point); the index order when `np` is not the grid's size.
+pub(crate) fn serpentine(divisions: [u32; 3], np: usize, step: usize) -> usize {
     let [nx, ny, nz] = divisions.map(|d| d as usize + 1);
     if nx * ny * nz != np {
-        return (0..np).collect();
+        return step;
     }
-    let mut order = Vec::with_capacity(np);
-    for k in 0..nz {
-        for jj in 0..ny {
-            let j = if k % 2 == 0 { jj } else { ny - 1 - jj };
-            let row = k * ny + jj;
-            for ii in 0..nx {
-                let i = if row % 2 == 0 { ii } else { nx - 1 - ii };
-                order.push(i + nx * (j + ny * k));
-            }
-        }
-    }
-    order
+    let (k, rem) = (step / (nx * ny), step % (nx * ny));
+    let (jj, ii) = (rem / nx, rem % nx);
+    let j = if k % 2 == 0 { jj } else { ny - 1 - jj };
+    let row = k * ny + jj;
+    let i = if row % 2 == 0 { ii } else { nx - 1 - ii };
+    i + nx * (j + ny * k)
 }
 
 #[cfg(test)]

@@ -54,8 +54,12 @@ pub(crate) fn solve_at(
 }
 
 /// N_S of one arrangement in equilibrium mode and the sum of θ* (degrees) over its feasible
-/// points, in grid order. With `threshold`, stops as soon as the arrangement can no longer
-/// reach `threshold` feasible points (the same sound pruning as the other modes).
+/// points, added in grid order. The points are solved in the serpentine order of the hybrid
+/// walk (`block::serpentine`: consecutive points are neighbours, so the solver's hints, its
+/// pool and the cube where the last branch and bound stopped, fit the next point more
+/// often); each point's answer does not depend on the order. With `threshold`, stops as soon
+/// as the arrangement can no longer reach `threshold` feasible points (the same sound
+/// pruning as the other modes).
 pub fn evaluate_tilt(
     eval: &Evaluator,
     arr: &Arrangement,
@@ -63,25 +67,30 @@ pub fn evaluate_tilt(
     threshold: Option<&AtomicU32>,
 ) -> Result<(Evaluation, f64), TiltError> {
     let grid = eval.grid();
-    let total = grid.len() as u32;
+    let np = grid.len();
+    let total = np as u32;
     let setup = setup_of(eval, arr)?;
-    let (mut n_feasible, mut tilt_sum) = (0u32, 0.0f64);
-    for point in 0..grid.len() {
-        let found = solve_at(eval, &setup, solver, point)?;
-        if let Some(e) = found {
+    let mut n_feasible = 0u32;
+    // θ* of each point in grid order (0 where infeasible: adding 0 changes no sum), so that
+    // the sum is the one of the grid order whatever the order of the solves.
+    let mut tilts = vec![0.0f64; np];
+    let sum = |tilts: &[f64]| tilts.iter().fold(0.0, |s, t| s + t);
+    for step in 0..np {
+        let point = crate::block::serpentine(grid.divisions, np, step);
+        if let Some(e) = solve_at(eval, &setup, solver, point)? {
             n_feasible += 1;
-            tilt_sum += e.tilt.to_degrees();
+            tilts[point] = e.tilt.to_degrees();
         }
         if let Some(th) = threshold {
-            let remaining = total - point as u32 - 1;
+            let remaining = total - step as u32 - 1;
             if n_feasible + remaining < th.load(Ordering::Relaxed) {
                 return Ok((
                     Evaluation {
                         n_feasible,
-                        tested: point as u32 + 1,
+                        tested: step as u32 + 1,
                         pruned: true,
                     },
-                    tilt_sum,
+                    sum(&tilts),
                 ));
             }
         }
@@ -92,7 +101,7 @@ pub fn evaluate_tilt(
             tested: total,
             pruned: false,
         },
-        tilt_sum,
+        sum(&tilts),
     ))
 }
 
