@@ -262,20 +262,18 @@ impl SearchState {
     }
 
     /// [`SearchState::evaluated`] listed by `threads` at once (the orbits' members cost a
-    /// decoding each); the same rows in the same order.
+    /// decoding each); the same rows in the same order. The representatives are taken a
+    /// group of batches at a time, so that little is held besides the rows themselves.
     pub fn evaluated_rows(&self, threads: usize) -> Vec<(u64, u32)> {
         use rayon::prelude::*;
         const BATCH: usize = 1 << 14;
-        let own: Vec<(u64, u32)> = self
-            .own()
-            .filter(|&(_, c)| c != PRUNED && c != PENDING && c != ORBIT)
-            .collect();
-        let list = |rows: &[(u64, u32)]| -> Vec<(u64, u32)> {
-            rows.iter()
-                .flat_map(|&(id, c)| self.members(id).into_iter().map(move |m| (m, c)))
-                .collect()
+        let list = |reps: &[(u64, u32)], out: &mut Vec<(u64, u32)>| {
+            for &(id, c) in reps {
+                out.extend(self.members(id).into_iter().map(|m| (m, c)));
+            }
         };
-        let pool = (threads > 1 && own.len() > BATCH)
+        let threads = threads.max(1);
+        let pool = (threads > 1)
             .then(|| {
                 rayon::ThreadPoolBuilder::new()
                     .num_threads(threads)
@@ -283,11 +281,34 @@ impl SearchState {
                     .ok()
             })
             .flatten();
-        match pool {
-            Some(pool) => {
-                pool.install(|| own.par_chunks(BATCH).map(list).collect::<Vec<_>>().concat())
+        let group = BATCH * 2 * threads;
+        let mut reps = self
+            .own()
+            .filter(|&(_, c)| c != PRUNED && c != PENDING && c != ORBIT);
+        let (mut out, mut buf) = (Vec::new(), Vec::with_capacity(group));
+        loop {
+            buf.clear();
+            buf.extend(reps.by_ref().take(group));
+            if buf.is_empty() {
+                return out;
             }
-            None => list(&own),
+            match &pool {
+                Some(pool) if buf.len() > BATCH => {
+                    let parts: Vec<Vec<(u64, u32)>> = pool.install(|| {
+                        buf.par_chunks(BATCH)
+                            .map(|r| {
+                                let mut v = Vec::with_capacity(2 * r.len());
+                                list(r, &mut v);
+                                v
+                            })
+                            .collect()
+                    });
+                    for p in parts {
+                        out.extend(p);
+                    }
+                }
+                _ => list(&buf, &mut out),
+            }
         }
     }
 
@@ -811,7 +832,7 @@ mod tests {
         let total = robot.arrangements().count();
         let shard = Shard {
             index: 3,
-            count: 16,
+            count: 4,
         };
         let mut st = SearchState::new(total, chunk_len(&robot), shard).with_symmetry(Some(sym));
         let ids: Vec<u64> = st.own().map(|(id, _)| id).collect();
@@ -835,7 +856,7 @@ mod tests {
     fn evaluated_rows_are_the_same_for_any_thread_count() {
         let st = mirrored_state();
         let rows: Vec<(u64, u32)> = st.evaluated().collect();
-        assert!(rows.len() > 80_000, "{} rows: several batches", rows.len());
+        assert!(rows.len() > 300_000, "{} rows: several groups of batches", rows.len());
         for threads in [1, 2, 3] {
             assert_eq!(st.evaluated_rows(threads), rows, "{threads} threads");
         }
