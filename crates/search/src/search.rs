@@ -830,10 +830,7 @@ mod tests {
         ));
         assert_eq!(sym.order(), 2);
         let total = robot.arrangements().count();
-        let shard = Shard {
-            index: 3,
-            count: 4,
-        };
+        let shard = Shard { index: 3, count: 4 };
         let mut st = SearchState::new(total, chunk_len(&robot), shard).with_symmetry(Some(sym));
         let ids: Vec<u64> = st.own().map(|(id, _)| id).collect();
         for (k, id) in ids.into_iter().enumerate() {
@@ -856,7 +853,11 @@ mod tests {
     fn evaluated_rows_are_the_same_for_any_thread_count() {
         let st = mirrored_state();
         let rows: Vec<(u64, u32)> = st.evaluated().collect();
-        assert!(rows.len() > 300_000, "{} rows: several groups of batches", rows.len());
+        assert!(
+            rows.len() > 300_000,
+            "{} rows: several groups of batches",
+            rows.len()
+        );
         for threads in [1, 2, 3] {
             assert_eq!(st.evaluated_rows(threads), rows, "{threads} threads");
         }
