@@ -57,8 +57,10 @@ pub struct Screen {
     stack: Vec<(Vector3<f64>, f64, usize)>,
     /// Scratch for the cubes [`Screen::rejects_cells`] leaves undecided.
     left: Vec<(Vector3<f64>, f64)>,
-    /// The centre of the last-level cube at which [`Screen::rejects_cells`] last stopped
-    /// (for this arrangement): a hint for [`Screen::holds_chain`] at the next point.
+    /// The centre of the last-level cube at which the branch and bound
+    /// ([`Screen::uncertain_cells`]) or [`Screen::holds_chain`] last stopped for this
+    /// arrangement (perhaps at an earlier point than the last one, when SQP settled the points
+    /// since): a hint for both at the next point, which only changes how fast they decide.
     pub last_stop: Option<Vector3<f64>>,
     band: CellBand,
     /// Certificates learnt for the current arrangement (a ring, cleared when the setup

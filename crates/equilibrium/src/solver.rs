@@ -208,8 +208,9 @@ impl TiltSolver for ReferenceSolver {
 
 /// The fast solver: the sound screen of the whole tilt ball, then a branch and bound over
 /// cells of the ball (every cell screened; a point whose cells are all rejected is proved
-/// infeasible), SQP from the level orientation, and only when neither settles the point,
-/// the coarse global scan (within the cells left undecided) polished by SQP.
+/// infeasible) and SQP from the level orientation (SQP first when the arrangement's
+/// previous point was feasible), and only when neither settles the point, the coarse global
+/// scan (within the cells left undecided) polished by SQP.
 pub struct FastSolver {
     screen: Screen,
     dirs: Directions,
@@ -314,9 +315,9 @@ impl FastSolver {
             return Some(e);
         }
         // Branch and bound: every cell of the tilt ball rejected proves the point infeasible;
-        // otherwise the scan below samples only the cubes it left undecided. It runs before
-        // SQP, which it spares where it proves (about half of the points the ball screen
-        // leaves). It is skipped where it certainly proves nothing: when the cubes of its
+        // otherwise the scan below samples only the cubes it left undecided. Unless SQP ran
+        // first, it runs before SQP, which it spares where it proves (about half of the
+        // points the ball screen leaves). It is skipped where it certainly proves nothing: when the cubes of its
         // tree about the cube where the previous point's branch and bound stopped are none
         // of them rejected (`Screen::holds_chain`); the scan then samples the whole ball.
         self.cubes.clear();

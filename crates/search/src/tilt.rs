@@ -1,5 +1,6 @@
 //! Equilibrium mode in the search (docs/model.md §9): one arrangement on the grid with a
-//! tilt solver of `cablespace-equilibrium`, point by point in grid order.
+//! tilt solver of `cablespace-equilibrium`, point by point in the serpentine order of the
+//! hybrid walk.
 
 use crate::eval::{Evaluation, Evaluator};
 use cablespace_equilibrium::{EquilibriumError, Setup, TiltSolver};

@@ -82,7 +82,8 @@ pub fn workspace(
 }
 
 /// The workspace of `arr` in equilibrium mode: θ* and its equilibrium at every grid point
-/// (the same solver and test the search counts with).
+/// (the same solver and test the search counts with, the points solved in the search's
+/// serpentine order, so that the solver's hints see the same history; stored by index).
 pub fn tilt_workspace(
     eval: &Evaluator,
     arr: &Arrangement,
@@ -96,9 +97,14 @@ pub fn tilt_workspace(
         margin: Vec::with_capacity(grid.len()),
         equilibria: Vec::with_capacity(grid.len()),
     };
-    for point in 0..grid.len() {
+    let np = grid.len();
+    let mut found = vec![None; np];
+    for step in 0..np {
+        let point = crate::block::serpentine(grid.divisions, np, step);
+        found[point] = crate::tilt::solve_at(eval, &setup, solver, point)?;
+    }
+    for (point, found) in found.into_iter().enumerate() {
         let p = grid.point(point);
-        let found = crate::tilt::solve_at(eval, &setup, solver, point)?;
         ws.points.push([p.x, p.y, p.z]);
         ws.feasible.push(found.is_some());
         ws.margin
