@@ -11,7 +11,8 @@
 //! in bounds satisfies |M(R0) t̄ + w′(R0)|_k ≤ β_k, with β_k these bounds weighted by the
 //! tensions (docs/model.md §9). The screen asks whether any t̄ in the bounds (widened by the
 //! tolerance) meets that band: an LP, solved exactly by the feasibility crate's Seidel LP.
-//! Only an infeasible LP, relaxed by [`RELAX`], rejects.
+//! Only an infeasible LP, relaxed by [`RELAX`] (and its rows by the largest residual a
+//! reported equilibrium may have, [`RESIDUAL_MAX`]), rejects.
 //!
 //! Certificate pool: most cells' LPs are infeasible, and cells of nearby points of one
 //! arrangement fail for the same reason. When an LP fails, the constraints its recursion
@@ -25,6 +26,7 @@
 use crate::pose::Pose;
 use crate::regular::{angle_of_chord, regular_cell};
 use crate::setup::Setup;
+use crate::verify::RESIDUAL_MAX;
 use cablespace_feasibility::MAX_CABLES;
 use cablespace_feasibility::seidel::{Lp, MAXD, MAXROWS, NONE};
 use nalgebra::{Vector3, Vector6};
@@ -185,7 +187,8 @@ impl Screen {
 
     /// Builds the screen LP into `lp` for the orientations R with |R b − R_c b| ≤ `chord`·|b|
     /// for every b, R_c the orientation of `pose` (the plate at the cell's centre): variables t̄/F (box = the tension bounds widened
-    /// by `tol` and [`RELAX`]), rows ±(M0 t̄ + w0′) − E|t̄| ≤ e0 (widened by [`RELAX`]).
+    /// by `tol` and [`RELAX`]), rows ±(M0 t̄ + w0′) − E|t̄| ≤ e0 (widened by [`RELAX`] and
+    /// [`RESIDUAL_MAX`]).
     /// `false` when it cannot be built (a cable shorter than the anchor displacement, or
     /// more than [`MAXD`] effective cables): then nothing is proved. The LP's data also go to
     /// `band`, for [`CellBand::certifies`]. The rows are pushed in `order` (row ids
@@ -272,7 +275,10 @@ impl Screen {
         band.hi = lp.hi;
         band.e = e;
         for r in 0..6 {
-            band.b0[r] = e0[r] * (1.0 + 1e-9) + RELAX;
+            // RESIDUAL_MAX too: a reported equilibrium may leave a residual that large in
+            // any row (scaled like these rows), so the band must admit it — then a rejected
+            // cell holds no orientation a solver could accept, not merely no exact one.
+            band.b0[r] = e0[r] * (1.0 + 1e-9) + RELAX + RESIDUAL_MAX;
         }
         let mut a = [0.0; MAXD];
         for &id in order {
