@@ -40,21 +40,23 @@ fn check(robot: &Robot, mode: Mode, ids: &[u64]) {
     }
 }
 
+/// The built-in robot on a 7 × 7 × 7 grid (343 points).
+fn robot_on_small_grid() -> Robot {
+    Robot::preset("ls2n-psw")
+        .unwrap()
+        .with_overrides(&["workspace.divisions=[6, 6, 6]".parse().unwrap()])
+        .unwrap()
+}
+
 #[test]
 fn hybrid_workspaces_agree_with_reference() {
-    let robot = Robot::preset("ls2n-psw").unwrap();
-    let robot = robot
-        .with_overrides(&["workspace.divisions=[6, 6, 6]".parse().unwrap()])
-        .unwrap();
+    let robot = robot_on_small_grid();
     check(&robot, Mode::Hybrid, &[0, 4321, 777_777, 1_451_519]);
 }
 
 #[test]
 fn platform_workspaces_agree_with_reference() {
-    let robot = Robot::preset("ls2n-psw").unwrap();
-    let robot = robot
-        .with_overrides(&["workspace.divisions=[6, 6, 6]".parse().unwrap()])
-        .unwrap();
+    let robot = robot_on_small_grid();
     check(&robot, Mode::Platform, &[1, 98_765, 1_000_000]);
 }
 
@@ -142,10 +144,6 @@ fn search_path_with_certificates_across_arrangements_agrees_with_reference() {
     }
 }
 
-/// The search's block evaluation (grid point by grid point over the exit tree, with
-/// per-point certificate pools carried from block to block) gives exactly the N_S of one
-/// arrangement at a time, in both modes, from a cold pool and from a pool filled by a
-/// block of other anchors; and the pools do decide most points.
 /// The AVX2 build of the block walk (chosen at run time on CPUs that have it) and the
 /// portable one give the same evaluations and the same counters, block after block with the
 /// pools carried over.
@@ -154,10 +152,7 @@ fn block_evaluation_is_the_same_with_and_without_avx2() {
     use cablespace::feasibility::{DEFAULT_ALGORITHM, by_name};
     use cablespace::search::BlockScratch;
     use cablespace::search::search::chunk_len;
-    let robot = Robot::preset("ls2n-psw")
-        .unwrap()
-        .with_overrides(&["workspace.divisions=[6, 6, 6]".parse().unwrap()])
-        .unwrap();
+    let robot = robot_on_small_grid();
     let chunk = chunk_len(&robot);
     let never = || false;
     for mode in [Mode::Hybrid, Mode::Platform] {
@@ -191,15 +186,16 @@ fn block_evaluation_is_the_same_with_and_without_avx2() {
     }
 }
 
+/// The search's block evaluation (grid point by grid point over the exit tree, with
+/// per-point certificate pools carried from block to block) gives exactly the N_S of one
+/// arrangement at a time, in both modes, from a cold pool and from a pool filled by a
+/// block of other anchors; and the pools do decide most points.
 #[test]
 fn block_evaluation_equals_one_arrangement_at_a_time() {
     use cablespace::feasibility::{DEFAULT_ALGORITHM, by_name};
     use cablespace::search::BlockScratch;
     use cablespace::search::search::chunk_len;
-    let robot = Robot::preset("ls2n-psw")
-        .unwrap()
-        .with_overrides(&["workspace.divisions=[6, 6, 6]".parse().unwrap()])
-        .unwrap();
+    let robot = robot_on_small_grid();
     let chunk = chunk_len(&robot);
     assert_eq!(chunk, 720);
     let never = || false;
