@@ -3,6 +3,7 @@
 //! their merge, and the result files.
 #![deny(missing_docs)]
 
+mod batches;
 pub mod block;
 pub mod cases;
 pub mod eval;

@@ -265,51 +265,28 @@ impl SearchState {
     /// decoding each); the same rows in the same order. The representatives are taken a
     /// group of batches at a time, so that little is held besides the rows themselves.
     pub fn evaluated_rows(&self, threads: usize) -> Vec<(u64, u32)> {
-        use rayon::prelude::*;
-        const BATCH: usize = 1 << 14;
-        let list = |reps: &[(u64, u32)], out: &mut Vec<(u64, u32)>| {
-            for &(id, c) in reps {
-                out.extend(self.members(id).into_iter().map(|m| (m, c)));
-            }
-        };
-        let threads = threads.max(1);
-        let pool = (threads > 1)
-            .then(|| {
-                rayon::ThreadPoolBuilder::new()
-                    .num_threads(threads)
-                    .build()
-                    .ok()
-            })
-            .flatten();
-        let group = BATCH * 2 * threads;
-        let mut reps = self
+        let reps = self
             .own()
             .filter(|&(_, c)| c != PRUNED && c != PENDING && c != ORBIT);
-        let (mut out, mut buf) = (Vec::new(), Vec::with_capacity(group));
-        loop {
-            buf.clear();
-            buf.extend(reps.by_ref().take(group));
-            if buf.is_empty() {
-                return out;
-            }
-            match &pool {
-                Some(pool) if buf.len() > BATCH => {
-                    let parts: Vec<Vec<(u64, u32)>> = pool.install(|| {
-                        buf.par_chunks(BATCH)
-                            .map(|r| {
-                                let mut v = Vec::with_capacity(2 * r.len());
-                                list(r, &mut v);
-                                v
-                            })
-                            .collect()
-                    });
-                    for p in parts {
-                        out.extend(p);
-                    }
+        let mut out = Vec::new();
+        let listed: Result<(), std::convert::Infallible> = crate::batches::map_in_order(
+            reps,
+            threads,
+            1 << 14,
+            |_, reps| {
+                let mut rows = Vec::with_capacity(2 * reps.len());
+                for &(id, c) in reps {
+                    rows.extend(self.members(id).into_iter().map(|m| (m, c)));
                 }
-                _ => list(&buf, &mut out),
-            }
-        }
+                rows
+            },
+            |rows| {
+                out.extend(rows);
+                Ok(())
+            },
+        );
+        let Ok(()) = listed;
+        out
     }
 
     /// The arrangements this state answers for that were pruned: [`SearchState::answered`]'s

@@ -58,8 +58,9 @@ pub fn ranking_rows(robot: &Robot, rows: &[(u64, u32)], points: usize) -> Vec<Ra
         .collect()
 }
 
-/// Rows of `ranking.csv` formatted per batch: the threads format a group of batches at
-/// once, written in order before the next group, so that at most a group of text is held.
+/// Rows of `ranking.csv` formatted per batch ([`crate::batches::map_in_order`]: the
+/// threads format a group of batches at once, written in order before the next group, so
+/// that at most a group of text is held).
 const RANKING_BATCH: usize = 1 << 14;
 
 /// Writes `ranking.csv` for `ranked` ((id, N_S) in order) atomically: the full ranking of
@@ -73,7 +74,6 @@ pub fn write_ranking(
     mean_tilt: Option<&(dyn Fn(u64) -> Option<f64> + Sync)>,
     threads: usize,
 ) -> Result<(), FilesError> {
-    use rayon::prelude::*;
     use std::io::Write;
     let mut f = cablespace_output::atomic::AtomicFile::create(path)?;
     let io = |f: &cablespace_output::atomic::AtomicFile, e| FilesError::Output(f.error(e));
@@ -111,31 +111,13 @@ pub fn write_ranking(
         }
         text
     };
-    let threads = threads.max(1);
-    let pool = (threads > 1 && ranked.len() > RANKING_BATCH)
-        .then(|| {
-            rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .ok()
-        })
-        .flatten();
-    let group = RANKING_BATCH * 2 * threads;
-    for (g, rows) in ranked.chunks(group).enumerate() {
-        let first = g * group;
-        let texts: Vec<String> = match &pool {
-            Some(pool) => pool.install(|| {
-                rows.par_chunks(RANKING_BATCH)
-                    .enumerate()
-                    .map(|(b, batch)| format(first + b * RANKING_BATCH, batch))
-                    .collect()
-            }),
-            None => vec![format(first, rows)],
-        };
-        for t in &texts {
-            f.write_all(t.as_bytes()).map_err(|e| io(&f, e))?;
-        }
-    }
+    crate::batches::map_in_order(
+        ranked.iter().copied(),
+        threads,
+        RANKING_BATCH,
+        format,
+        |text| f.write_all(text.as_bytes()).map_err(|e| io(&f, e)),
+    )?;
     f.commit()?;
     Ok(())
 }
