@@ -64,6 +64,9 @@ pub struct Screen {
     /// arrangement (perhaps at an earlier point than the last one, when SQP settled the points
     /// since): a hint for both at the next point, which only changes how fast they decide.
     pub last_stop: Option<Vector3<f64>>,
+    /// Whether the last point solved for this arrangement was feasible: set by the solver,
+    /// a hint for the order of its stages (reset with the pool, so the arrangement's own).
+    pub last_found: bool,
     band: CellBand,
     /// Certificates learnt for the current arrangement (a ring, cleared when the setup
     /// changes). A certificate only ever rejects a cell whose LP is infeasible beyond the
@@ -177,6 +180,7 @@ impl Screen {
             stack: Vec::with_capacity(64),
             left: Vec::with_capacity(64),
             last_stop: None,
+            last_found: false,
             band: CellBand::default(),
             pool: [Vector6::zeros(); POOL],
             n_pool: 0,
@@ -327,7 +331,7 @@ impl Screen {
     /// [`Screen::rejects`]).
     pub fn rejects_ball(&mut self, s: &Setup, p: &Vector3<f64>, tol: f64) -> bool {
         self.tested += 1;
-        let _ = self.begin(s);
+        self.begin(s);
         let theta = s.tilt_max * (1.0 + 1e-9);
         let whole = 2.0 * (theta / 2.0).min(std::f64::consts::FRAC_PI_2).sin();
         let r = self.rejects_cell_in_order(s, p, tol, &Vector3::zeros(), whole, false);
@@ -374,7 +378,7 @@ impl Screen {
         let h0 = theta / 3.0;
         self.stack.clear();
         out.clear();
-        let _ = self.begin(s);
+        self.begin(s);
         // The cubes nearest the aim popped first, the likeliest to hold an equilibrium: the
         // cube where the previous point's branch and bound stopped (the surface of balance
         // moves little between neighbouring points), else the centre. A proof visits every
@@ -478,7 +482,7 @@ impl Screen {
     ) -> bool {
         let theta = s.tilt_max * (1.0 + 1e-9);
         let h0 = theta / 3.0;
-        let _ = self.begin(s);
+        self.begin(s);
         // The grid cube nearest the hint, then the child on the hint's side, as the branch
         // and bound computes them.
         let side = |x: f64| {
@@ -587,9 +591,9 @@ impl Screen {
         !feasible
     }
 
-    /// Resets the pool, the stop hint and the row order when `s` is another arrangement
-    /// than theirs; whether it did.
-    pub(crate) fn begin(&mut self, s: &Setup) -> bool {
+    /// Resets the pool, the hints and the row order when `s` is another arrangement than
+    /// theirs.
+    fn begin(&mut self, s: &Setup) {
         let mut same = true;
         for j in 0..crate::setup::MAX_CABLES {
             let k = if j < s.n {
@@ -605,9 +609,9 @@ impl Screen {
         if !same {
             self.n_pool = 0;
             self.last_stop = None;
+            self.last_found = false;
             self.order = IDENTITY;
         }
-        !same
     }
 
     /// Whether a certificate of the pool ([`CellBand::certifies`]) proves the cell's LP

@@ -222,8 +222,6 @@ pub struct FastSolver {
     cubes: Vec<(Vector3<f64>, f64)>,
     /// Scratch of the restricted scan ([`Rays::within`]).
     spans: Vec<(f64, f64)>,
-    /// Whether the last point solved was feasible (a hint for the order of the stages).
-    last_found: bool,
 }
 
 /// Splits of the branch and bound over the tilt ball (cells of side 2θ_max/3/2^depth).
@@ -243,7 +241,6 @@ impl FastSolver {
             found: Vec::new(),
             cubes: Vec::new(),
             spans: Vec::new(),
-            last_found: false,
         }
     }
 }
@@ -272,18 +269,15 @@ impl TiltSolver for FastSolver {
         if s.n_eff >= 6 {
             return Ok(self.solve_region(s, p, tol));
         }
-        // The hint is the arrangement's own: reset with the screen's state when the
-        // arrangement changes, so that the counters do not depend on the thread count.
-        if self.screen.begin(s) {
-            self.last_found = false;
-        }
+        // The hint `last_found` is the arrangement's own (the screen resets it with its pool
+        // when the arrangement changes), so the counters do not depend on the thread count.
         if self.screen.rejects_ball(s, p, tol) {
             self.stats.screened += 1;
-            self.last_found = false;
+            self.screen.last_found = false;
             return Ok(None);
         }
         let found = self.solve_unscreened(s, p, tol);
-        self.last_found = found.is_some();
+        self.screen.last_found = found.is_some();
         Ok(found)
     }
 
@@ -305,7 +299,7 @@ impl FastSolver {
         // clusters), SQP first: where it settles the point the branch and bound, which
         // cannot prove it, is spared. A proof and an accepted SQP answer cannot both exist,
         // so the order changes no answer.
-        let sqp_first = self.last_found;
+        let sqp_first = self.screen.last_found;
         if sqp_first
             && let Local::Converged(e) = sqp::solve(s, p, &Vector3::zeros(), &mut evals)
             && e.counts(s, tol)
