@@ -501,3 +501,64 @@ fn six_effective_cables_workspace_and_search() {
     let best: Vec<&str> = r1.lines().nth(1).unwrap().split(',').collect();
     assert!(best[4].parse::<u32>().unwrap() > 0, "{r1}");
 }
+
+/// The exact top K's pruning in equilibrium mode (`tilt::evaluate_tilt` with a threshold:
+/// the ball screen at every point first, then the branch and bound, then the full solve,
+/// each pass pruning on its own upper bound of N_S): an arrangement is pruned exactly when
+/// its N_S is below the threshold, and one that is not pruned gets the N_S and the tilt sum
+/// (bit for bit) of the evaluation without a threshold. On the default grid, for random
+/// arrangements, the best of the hybrid top 100 in equilibrium mode (N_S = 146) and the best
+/// of one shard, at thresholds about their N_S and at the top 100's (about 130), with one
+/// solver carried from arrangement to arrangement, as the search does.
+#[test]
+fn top_k_pruning_in_equilibrium_mode_is_exact() {
+    use cablespace::equilibrium::solver_by_name;
+    use cablespace::model::{Mode, Robot, rng::Rng};
+    use cablespace::search::{Evaluator, tilt::evaluate_tilt};
+    use std::sync::atomic::AtomicU32;
+    let robot = Robot::preset("ls2n-psw").unwrap();
+    let np = robot.workspace.grid.len() as u32;
+    let eval = Evaluator::new(
+        &robot,
+        Mode::Equilibrium,
+        &robot.workspace.grid,
+        cablespace::feasibility::DEFAULT_TOL,
+    );
+    let mut rng = Rng::new(41);
+    let total = robot.arrangements().count();
+    let mut ids: Vec<u64> = (0..6).map(|_| rng.below(total)).collect();
+    ids.extend([1193928, 12640]);
+    let mut reference = solver_by_name("screen-sqp").unwrap();
+    let mut solver = solver_by_name("screen-sqp").unwrap();
+    let mut feasible = 0;
+    for id in ids {
+        let arr = robot.arrangement(id).unwrap();
+        let (full, sum) = evaluate_tilt(&eval, &arr, reference.as_mut(), None).unwrap();
+        assert!(!full.pruned);
+        let n = full.n_feasible;
+        feasible += (n > 0) as u32;
+        for th in [0, 1, n.saturating_sub(1), n, n + 1, n + 25, 130, np] {
+            let t = AtomicU32::new(th);
+            let (ev, s) = evaluate_tilt(&eval, &arr, solver.as_mut(), Some(&t)).unwrap();
+            assert_eq!(
+                ev.pruned,
+                n < th,
+                "arrangement {id} (N_S {n}), threshold {th}"
+            );
+            if ev.pruned {
+                assert!(ev.n_feasible < th && ev.tested <= np, "{id} {th}: {ev:?}");
+            } else {
+                assert_eq!((ev.n_feasible, ev.tested), (n, np), "{id} {th}");
+                assert_eq!(
+                    s.to_bits(),
+                    sum.to_bits(),
+                    "{id} {th}: tilt sums {s} / {sum}"
+                );
+            }
+        }
+    }
+    assert!(
+        feasible >= 3,
+        "too few arrangements with feasible points: {feasible}"
+    );
+}

@@ -85,6 +85,43 @@ pub trait TiltSolver: Send {
         tol: f64,
     ) -> Result<Option<Equilibrium>, EquilibriumError>;
 
+    /// A cheap sound proof, for the search's exact top K, that no admissible orientation
+    /// within θ_max exists at `p`: `Ok(true)` only where [`TiltSolver::solve`] answers `None`
+    /// (the point is counted as solved then); `Ok(false)` proves nothing. The default proves
+    /// nothing.
+    fn excludes(
+        &mut self,
+        _s: &Setup,
+        _p: &Vector3<f64>,
+        _tol: f64,
+    ) -> Result<bool, EquilibriumError> {
+        Ok(false)
+    }
+
+    /// A dearer sound proof than [`TiltSolver::excludes`] at a point it did not exclude
+    /// (the branch and bound over the tilt ball): `Ok(true)` only where
+    /// [`TiltSolver::solve`] answers `None` (the point is counted as solved then). The
+    /// default proves nothing.
+    fn excludes_deep(
+        &mut self,
+        _s: &Setup,
+        _p: &Vector3<f64>,
+        _tol: f64,
+    ) -> Result<bool, EquilibriumError> {
+        Ok(false)
+    }
+
+    /// [`TiltSolver::solve`] at a point [`TiltSolver::excludes`] just failed to exclude: the
+    /// same answer, without repeating that test.
+    fn solve_open(
+        &mut self,
+        s: &Setup,
+        p: &Vector3<f64>,
+        tol: f64,
+    ) -> Result<Option<Equilibrium>, EquilibriumError> {
+        self.solve(s, p, tol)
+    }
+
     /// The counters so far.
     fn stats(&self) -> SolverStats;
 }
@@ -228,6 +265,8 @@ pub struct FastSolver {
 pub const CELL_DEPTH: usize = 1;
 /// Most cells per point in the branch and bound; beyond, the global scan decides.
 pub const CELL_BUDGET: usize = 100;
+/// The budget of [`TiltSolver::excludes_deep`].
+pub const DEEP_BUDGET: usize = 100;
 
 impl FastSolver {
     /// A fresh fast solver.
@@ -276,6 +315,69 @@ impl TiltSolver for FastSolver {
             self.screen.last_found = false;
             return Ok(None);
         }
+        let found = self.solve_unscreened(s, p, tol);
+        self.screen.last_found = found.is_some();
+        Ok(found)
+    }
+
+    /// The ball screen, the first stage of [`TiltSolver::solve`] (where the tension bounds
+    /// cannot hold at all, too; n_eff ≥ 6 proves nothing here).
+    fn excludes(
+        &mut self,
+        s: &Setup,
+        p: &Vector3<f64>,
+        tol: f64,
+    ) -> Result<bool, EquilibriumError> {
+        if !s.bounds_possible() {
+            self.stats.points += 1;
+            return Ok(true);
+        }
+        if s.n_eff >= 6 {
+            return Ok(false);
+        }
+        if self.screen.rejects_ball(s, p, tol) {
+            self.stats.points += 1;
+            self.stats.screened += 1;
+            self.screen.last_found = false;
+            return Ok(true);
+        }
+        Ok(false)
+    }
+
+    /// The branch and bound of [`TiltSolver::solve`] ([`Screen::uncertain_cells`], the same
+    /// depth and budget).
+    fn excludes_deep(
+        &mut self,
+        s: &Setup,
+        p: &Vector3<f64>,
+        tol: f64,
+    ) -> Result<bool, EquilibriumError> {
+        if !s.bounds_possible() || s.n_eff >= 6 {
+            return Ok(false);
+        }
+        if self
+            .screen
+            .uncertain_cells(s, p, tol, CELL_DEPTH, DEEP_BUDGET, &mut self.cubes)
+        {
+            self.stats.points += 1;
+            self.stats.screened += 1;
+            self.stats.cells += 1;
+            self.screen.last_found = false;
+            return Ok(true);
+        }
+        Ok(false)
+    }
+
+    fn solve_open(
+        &mut self,
+        s: &Setup,
+        p: &Vector3<f64>,
+        tol: f64,
+    ) -> Result<Option<Equilibrium>, EquilibriumError> {
+        if !s.bounds_possible() || s.n_eff >= 6 {
+            return self.solve(s, p, tol);
+        }
+        self.stats.points += 1;
         let found = self.solve_unscreened(s, p, tol);
         self.screen.last_found = found.is_some();
         Ok(found)

@@ -536,9 +536,16 @@ pub fn run(
     let chunk = state.chunk;
     let failure: Mutex<Option<SearchError>> = Mutex::new(None);
     let stop = AtomicBool::new(false);
-    let pending: Vec<usize> = (0..state.chunks.len())
+    let mut pending: Vec<usize> = (0..state.chunks.len())
         .filter(|&i| !state.done[i])
         .collect();
+    if equilibrium && opts.top.is_some() {
+        // Spread over the whole id range first (van der Corput order: the chunks at 0, 1/2,
+        // 1/4, 3/4, … of the way), so that the threshold of the top K nears its final value
+        // early and prunes the bulk of the run; the hybrid keeps the id order, which its
+        // certificate pools rely on. The top K does not depend on the order.
+        pending.sort_by_key(|&i| (i as u64).reverse_bits());
+    }
     let already = state.completed();
     let start = Instant::now();
     let earlier_elapsed = state.elapsed;
