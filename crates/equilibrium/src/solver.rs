@@ -99,14 +99,15 @@ pub trait TiltSolver: Send {
     }
 
     /// A dearer sound proof than [`TiltSolver::excludes`] at a point it did not exclude
-    /// (the branch and bound over the tilt ball): `Ok(true)` only where
-    /// [`TiltSolver::solve`] answers `None` (the point is counted as solved then). The
-    /// default proves nothing.
+    /// (the branch and bound over the tilt ball, its cubes split down to `depth` times, at
+    /// most [`CELL_DEPTH`]): `Ok(true)` only where [`TiltSolver::solve`] answers `None` (the
+    /// point is counted as solved then). The default proves nothing.
     fn excludes_deep(
         &mut self,
         _s: &Setup,
         _p: &Vector3<f64>,
         _tol: f64,
+        _depth: usize,
     ) -> Result<bool, EquilibriumError> {
         Ok(false)
     }
@@ -265,8 +266,6 @@ pub struct FastSolver {
 pub const CELL_DEPTH: usize = 1;
 /// Most cells per point in the branch and bound; beyond, the global scan decides.
 pub const CELL_BUDGET: usize = 100;
-/// The budget of [`TiltSolver::excludes_deep`].
-pub const DEEP_BUDGET: usize = 100;
 
 impl FastSolver {
     /// A fresh fast solver.
@@ -345,20 +344,26 @@ impl TiltSolver for FastSolver {
     }
 
     /// The branch and bound of [`TiltSolver::solve`] ([`Screen::uncertain_cells`], the same
-    /// depth and budget).
+    /// budget), down to `depth` ≤ [`CELL_DEPTH`]: every cube of a shallower tree rejected
+    /// means every cube of the deeper one is.
     fn excludes_deep(
         &mut self,
         s: &Setup,
         p: &Vector3<f64>,
         tol: f64,
+        depth: usize,
     ) -> Result<bool, EquilibriumError> {
         if !s.bounds_possible() || s.n_eff >= 6 {
             return Ok(false);
         }
-        if self
-            .screen
-            .uncertain_cells(s, p, tol, CELL_DEPTH, DEEP_BUDGET, &mut self.cubes)
-        {
+        if self.screen.uncertain_cells(
+            s,
+            p,
+            tol,
+            depth.min(CELL_DEPTH),
+            CELL_BUDGET,
+            &mut self.cubes,
+        ) {
             self.stats.points += 1;
             self.stats.screened += 1;
             self.stats.cells += 1;

@@ -3,6 +3,7 @@
 //! hybrid walk.
 
 use crate::eval::{Evaluation, Evaluator};
+use cablespace_equilibrium::solver::CELL_DEPTH;
 use cablespace_equilibrium::{EquilibriumError, Setup, TiltSolver};
 use cablespace_model::Arrangement;
 use std::sync::atomic::{AtomicU32, Ordering};
@@ -57,13 +58,7 @@ pub(crate) fn solve_at(
     let p = eval.grid().point(point);
     solver
         .solve(setup, &p, eval.tol_newtons())
-        .map_err(|source| TiltError {
-            point,
-            x: p.x,
-            y: p.y,
-            z: p.z,
-            source,
-        })
+        .map_err(|e| point_error(eval.grid(), point, e))
 }
 
 /// N_S of one arrangement in equilibrium mode and the sum of θ* (degrees) over its feasible
@@ -71,8 +66,8 @@ pub(crate) fn solve_at(
 /// walk (`block::serpentine`: consecutive points are neighbours, so the solver's hints, its
 /// pool and the cube where the last branch and bound stopped, fit the next point more
 /// often); each point's answer does not depend on the order. With `threshold`, stops as soon
-/// as the arrangement can no longer reach `threshold` feasible points (the same sound
-/// pruning as the other modes).
+/// as the arrangement can no longer reach `threshold` feasible points, on the tighter bounds
+/// of [`top_k_tilt`].
 pub fn evaluate_tilt(
     eval: &Evaluator,
     arr: &Arrangement,
@@ -108,12 +103,14 @@ pub fn evaluate_tilt(
     ))
 }
 
-/// [`evaluate_tilt`] for an exact top K, in two passes. First the solver's cheap sound
+/// [`evaluate_tilt`] for an exact top K, in three passes. First the solver's cheap sound
 /// exclusion ([`TiltSolver::excludes`], the ball screen) at every point, in the serpentine
 /// order: the points it leaves bound N_S from above, so the arrangement is pruned as soon as
-/// they cannot reach `threshold`, before any branch and bound, SQP or scan. Then the full
-/// solve ([`TiltSolver::solve_open`]) at the points left, in the same order, pruning as soon
-/// as the feasible ones plus those still to solve cannot reach it. Every point's answer is
+/// they cannot reach `threshold`, before any branch and bound, SQP or scan. Then the dearer
+/// proof ([`TiltSolver::excludes_deep`], the branch and bound) at the points left, pruning
+/// alike. Then the full solve ([`TiltSolver::solve_open`]) at the points neither proved, in
+/// the serpentine order, pruning as soon as the feasible ones plus those still to solve
+/// cannot reach it. Every point's answer is
 /// the one [`TiltSolver::solve`] gives, so an arrangement that is not pruned gets the same
 /// N_S and tilt sum as without a threshold; one that is pruned could not have reached it
 /// (the same sound rule as the other modes, with a tighter bound).
@@ -157,9 +154,10 @@ fn top_k_tilt(
         .map(|step| crate::block::serpentine(grid.divisions, np, step))
         .filter(|&point| !excluded[point])
         .collect();
-    // Pass 1b: the dearer proof at the points left, always next at one with the most
-    // excluded neighbours (grid edges count; the edge of the open region is likelier
-    // proved, and every proof raises its neighbours), ties in walk order.
+    // Pass 1b: the dearer proofs at the points left, the branch and bound without splits
+    // first (it fails fast where it cannot prove), then with them; in each, always next at
+    // a point with the most excluded neighbours (grid edges count; the edge of the open
+    // region is likelier proved, and every proof raises its neighbours), ties in walk order.
     let n = grid.divisions.map(|d| d as usize + 1);
     let boxed = n[0] * n[1] * n[2] == np;
     let neighbours = |point: usize| {
@@ -174,50 +172,60 @@ fn top_k_tilt(
         }
         out
     };
+    // Rank in walk order of the points open at the start, usize::MAX for the others.
     let mut rank = vec![usize::MAX; np];
-    let mut score = vec![0u8; np];
-    let mut heap = std::collections::BinaryHeap::with_capacity(open.len());
     for (r, &point) in open.iter().enumerate() {
         rank[point] = r;
-        let k = neighbours(point)
-            .iter()
-            .filter(|q| q.is_none_or(|q| excluded[q]))
-            .count();
-        score[point] = k as u8;
-        heap.push((k as u8, std::cmp::Reverse(r)));
     }
-    let mut kept: Vec<usize> = Vec::with_capacity(open.len());
-    let mut processed = 0;
+    let by_rank = open.clone();
+    let mut open = open;
+    let mut score = vec![0u8; np];
     let mut done = vec![false; np];
-    while let Some((k, std::cmp::Reverse(r))) = heap.pop() {
-        let point = open[r];
-        if done[point] || k != score[point] {
-            continue;
+    let mut heap = std::collections::BinaryHeap::with_capacity(open.len());
+    for depth in [0, CELL_DEPTH] {
+        heap.clear();
+        for &point in &open {
+            let k = neighbours(point)
+                .iter()
+                .filter(|q| q.is_none_or(|q| excluded[q]))
+                .count();
+            score[point] = k as u8;
+            done[point] = false;
+            heap.push((k as u8, std::cmp::Reverse(rank[point])));
         }
-        done[point] = true;
-        processed += 1;
-        let p = grid.point(point);
-        let out = solver
-            .excludes_deep(setup, &p, eval.tol_newtons())
-            .map_err(|e| point_error(grid, point, e))?;
-        if out {
-            excluded[point] = true;
-            for q in neighbours(point).into_iter().flatten() {
-                if rank[q] != usize::MAX && !done[q] {
-                    score[q] += 1;
-                    heap.push((score[q], std::cmp::Reverse(rank[q])));
-                }
+        let start = open.len();
+        let mut kept: Vec<usize> = Vec::with_capacity(open.len());
+        let mut processed = 0;
+        while let Some((k, std::cmp::Reverse(r))) = heap.pop() {
+            let point = by_rank[r];
+            if done[point] || k != score[point] {
+                continue;
             }
-        } else {
-            kept.push(point);
+            done[point] = true;
+            processed += 1;
+            let p = grid.point(point);
+            let out = solver
+                .excludes_deep(setup, &p, eval.tol_newtons(), depth)
+                .map_err(|e| point_error(grid, point, e))?;
+            if out {
+                excluded[point] = true;
+                for q in neighbours(point).into_iter().flatten() {
+                    if rank[q] != usize::MAX && !excluded[q] && !done[q] {
+                        score[q] += 1;
+                        heap.push((score[q], std::cmp::Reverse(rank[q])));
+                    }
+                }
+            } else {
+                kept.push(point);
+            }
+            let bound = kept.len() + start - processed;
+            if (bound as u32) < th.load(Ordering::Relaxed) {
+                return pruned(0, np - bound, &tilts);
+            }
         }
-        let bound = kept.len() + open.len() - processed;
-        if (bound as u32) < th.load(Ordering::Relaxed) {
-            return pruned(0, np - bound, &tilts);
-        }
+        kept.sort_by_key(|&q| rank[q]);
+        open = kept;
     }
-    kept.sort_by_key(|&q| rank[q]);
-    let open = kept;
     // Pass 2: the full solve where the exclusion proved nothing.
     let mut n_feasible = 0u32;
     let decided = np - open.len();
@@ -225,13 +233,7 @@ fn top_k_tilt(
         let p = grid.point(point);
         let found = solver
             .solve_open(setup, &p, eval.tol_newtons())
-            .map_err(|source| TiltError {
-                point,
-                x: p.x,
-                y: p.y,
-                z: p.z,
-                source,
-            })?;
+            .map_err(|e| point_error(grid, point, e))?;
         if let Some(e) = found {
             n_feasible += 1;
             tilts[point] = e.tilt.to_degrees();
@@ -342,12 +344,12 @@ mod tests {
     use std::collections::HashMap;
     use std::sync::atomic::AtomicU32;
 
-    /// What a point is to [`Scripted`]: excluded by the cheap test, by the dear one, feasible
-    /// (with this tilt), or infeasible with neither proof.
+    /// What a point is to [`Scripted`]: excluded by the cheap test, by the dear one from this
+    /// depth on, feasible (with this tilt), or infeasible with neither proof.
     #[derive(Clone, Copy)]
     enum Kind {
         Cheap,
-        Deep,
+        Deep(usize),
         Feasible(f64),
         Hard,
     }
@@ -401,10 +403,12 @@ mod tests {
             _: &Setup,
             p: &Vector3<f64>,
             _: f64,
+            depth: usize,
         ) -> Result<bool, EquilibriumError> {
             match self.kind(p) {
                 Kind::Cheap => panic!("the dear test after the cheap one proved"),
-                k => Ok(matches!(k, Kind::Deep)),
+                Kind::Deep(d) => Ok(depth >= d),
+                _ => Ok(false),
             }
         }
         fn solve_open(
@@ -460,7 +464,7 @@ mod tests {
                 let kind = if u < cheap {
                     Kind::Cheap
                 } else if u < cheap + deep {
-                    Kind::Deep
+                    Kind::Deep(rng.below(2) as usize)
                 } else if u < cheap + deep + feasible {
                     Kind::Feasible(rng.unit() * 0.17)
                 } else {
