@@ -300,23 +300,11 @@ impl TiltSolver for FastSolver {
         p: &Vector3<f64>,
         tol: f64,
     ) -> Result<Option<Equilibrium>, EquilibriumError> {
-        self.stats.points += 1;
-        if !s.bounds_possible() {
+        // The ball screen first, then the rest: the top K's passes call the two apart.
+        if self.excludes(s, p, tol)? {
             return Ok(None);
         }
-        if s.n_eff >= 6 {
-            return Ok(self.solve_region(s, p, tol));
-        }
-        // The hint `last_found` is the arrangement's own (the screen resets it with its pool
-        // when the arrangement changes), so the counters do not depend on the thread count.
-        if self.screen.rejects_ball(s, p, tol) {
-            self.stats.screened += 1;
-            self.screen.last_found = false;
-            return Ok(None);
-        }
-        let found = self.solve_unscreened(s, p, tol);
-        self.screen.last_found = found.is_some();
-        Ok(found)
+        self.solve_open(s, p, tol)
     }
 
     /// The ball screen, the first stage of [`TiltSolver::solve`] (where the tension bounds
@@ -334,6 +322,8 @@ impl TiltSolver for FastSolver {
         if s.n_eff >= 6 {
             return Ok(false);
         }
+        // The hint `last_found` is the arrangement's own (the screen resets it with its pool
+        // when the arrangement changes), so the counters do not depend on the thread count.
         if self.screen.rejects_ball(s, p, tol) {
             self.stats.points += 1;
             self.stats.screened += 1;
@@ -379,10 +369,13 @@ impl TiltSolver for FastSolver {
         p: &Vector3<f64>,
         tol: f64,
     ) -> Result<Option<Equilibrium>, EquilibriumError> {
-        if !s.bounds_possible() || s.n_eff >= 6 {
-            return self.solve(s, p, tol);
-        }
         self.stats.points += 1;
+        if !s.bounds_possible() {
+            return Ok(None);
+        }
+        if s.n_eff >= 6 {
+            return Ok(self.solve_region(s, p, tol));
+        }
         let found = self.solve_unscreened(s, p, tol);
         self.screen.last_found = found.is_some();
         Ok(found)

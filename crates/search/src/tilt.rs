@@ -82,7 +82,6 @@ pub fn evaluate_tilt(
     // θ* of each point in grid order (0 where infeasible: adding 0 changes no sum), so that
     // the sum is the one of the grid order whatever the order of the solves.
     let mut tilts = vec![0.0f64; np];
-    let sum = |tilts: &[f64]| tilts.iter().fold(0.0, |s, t| s + t);
     if let Some(th) = threshold {
         return top_k_tilt(eval, &setup, solver, th, tilts);
     }
@@ -99,8 +98,13 @@ pub fn evaluate_tilt(
             tested: total,
             pruned: false,
         },
-        sum(&tilts),
+        grid_sum(&tilts),
     ))
+}
+
+/// The sum of per-point tilts in grid order (the order the mean tilt is defined in).
+fn grid_sum(tilts: &[f64]) -> f64 {
+    tilts.iter().fold(0.0, |s, t| s + t)
 }
 
 /// [`evaluate_tilt`] for an exact top K, in three passes. First the solver's cheap sound
@@ -130,12 +134,12 @@ fn top_k_tilt(
                 tested: tested as u32,
                 pruned: true,
             },
-            tilts.iter().fold(0.0, |s, t| s + t),
+            grid_sum(tilts),
         ))
     };
-    // Pass 1: the cheap exclusion at every point, in walk order.
+    // Pass 1: the cheap exclusion at every point, in walk order; `open` keeps that order.
     let mut excluded = vec![false; np];
-    let mut open_count = 0usize;
+    let mut open = Vec::with_capacity(np);
     for step in 0..np {
         let point = crate::block::serpentine(grid.divisions, np, step);
         let p = grid.point(point);
@@ -143,17 +147,15 @@ fn top_k_tilt(
             .excludes(setup, &p, eval.tol_newtons())
             .map_err(|e| point_error(grid, point, e))?;
         excluded[point] = out;
-        open_count += !out as usize;
+        if !out {
+            open.push(point);
+        }
         // Every point still to screen might be feasible.
-        let bound = open_count + np - step - 1;
+        let bound = open.len() + np - step - 1;
         if (bound as u32) < th.load(Ordering::Relaxed) {
             return pruned(0, np - bound, &tilts);
         }
     }
-    let open: Vec<usize> = (0..np)
-        .map(|step| crate::block::serpentine(grid.divisions, np, step))
-        .filter(|&point| !excluded[point])
-        .collect();
     // Pass 1b: the dearer proofs at the points left, the branch and bound without splits
     // first (it fails fast where it cannot prove), then with them; in each, always next at
     // a point with the most excluded neighbours (grid edges count; the edge of the open
@@ -178,7 +180,6 @@ fn top_k_tilt(
         rank[point] = r;
     }
     let by_rank = open.clone();
-    let mut open = open;
     let mut score = vec![0u8; np];
     let mut done = vec![false; np];
     let mut heap = std::collections::BinaryHeap::with_capacity(open.len());
@@ -249,7 +250,7 @@ fn top_k_tilt(
             tested: np as u32,
             pruned: false,
         },
-        tilts.iter().fold(0.0, |s, t| s + t),
+        grid_sum(&tilts),
     ))
 }
 
