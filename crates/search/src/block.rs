@@ -457,10 +457,14 @@ impl Evaluator {
             }
             let ne8 = sc.ne8;
             sc.amax.fill(0.0);
+            // Whether some cable has zero length at this point (hardly ever: the walk then
+            // checks every node's column).
+            let mut any_zero = false;
             for j in 0..nc {
                 for e in 0..ne {
                     let c = self.column(e, anchors[j], p);
                     sc.cols[j * ne + e] = c;
+                    any_zero |= c.is_none();
                     let c = c.unwrap_or_else(Vector6::zeros);
                     for i in 0..6 {
                         let at = (j * 6 + i) * ne8 + e;
@@ -502,7 +506,7 @@ impl Evaluator {
                 }
                 while decided_at.is_none() && d < nc {
                     let e = exits[d];
-                    if sc.cols[d * ne + e].is_none() {
+                    if any_zero && sc.cols[d * ne + e].is_none() {
                         // A zero-length cable: every arrangement with this prefix fails.
                         decided_at = Some(d + 1);
                         break;

@@ -30,9 +30,11 @@ pub struct Evaluator {
     /// have the same verdicts; the algorithms' thresholds are made for unit scale).
     units: Units,
     n_anchors: usize,
-    /// `(exit · n_a + anchor) · n_points + point` → column; `None` for a zero-length cable.
-    /// Point-fastest: an arrangement walking the grid reads n_c sequential streams, which
-    /// the hardware prefetcher follows (point-major, every access was a cache miss).
+    /// `(point · n_a + anchor) · n_e + exit` → column; `None` for a zero-length cable.
+    /// Point-major, exit-fastest: the block walk ([`crate::block`]) reads at each point the
+    /// columns of its n_c anchors to every exit, n_c runs of n_e neighbours in one point's
+    /// slice, and the walk's next point is mostly the next slice (point-fastest, each of the
+    /// n_c·n_e reads was a cache miss: 5 % of the default search).
     table: Option<Vec<Option<Vector6<f64>>>>,
     template: Problem,
     /// Unique per construction (clones share it: same contents): what a
@@ -68,11 +70,10 @@ impl Evaluator {
         let bytes = entries * std::mem::size_of::<Option<Vector6<f64>>>();
         let table = (bytes <= MAX_TABLE_BYTES).then(|| {
             let mut t = Vec::with_capacity(entries);
-            for e in 0..n_exits {
+            for p in grid.points() {
                 for a in 0..n_anchors {
                     t.extend(
-                        grid.points()
-                            .map(|p| robot.cable_column(e, a, &p).map(|c| arms(c, il))),
+                        (0..n_exits).map(|e| robot.cable_column(e, a, &p).map(|c| arms(c, il))),
                     );
                 }
             }
@@ -176,9 +177,9 @@ impl Evaluator {
     pub fn fill(&self, p: &mut Problem, arr: &Arrangement, point: usize) -> bool {
         match &self.table {
             Some(table) => {
-                let n_points = self.grid.len();
+                let n_exits = self.robot.exits.len();
                 for (i, (&e, &a)) in arr.exits.iter().zip(&arr.anchors).enumerate() {
-                    match table[(e * self.n_anchors + a) * n_points + point] {
+                    match table[(point * self.n_anchors + a) * n_exits + e] {
                         Some(c) => p.w_tp.set_column(i, &c),
                         None => return false,
                     }
@@ -197,7 +198,7 @@ impl Evaluator {
     #[inline]
     pub fn column(&self, exit: usize, anchor: usize, point: usize) -> Option<Vector6<f64>> {
         match &self.table {
-            Some(table) => table[(exit * self.n_anchors + anchor) * self.grid.len() + point],
+            Some(table) => table[(point * self.n_anchors + anchor) * self.robot.exits.len() + exit],
             None => self
                 .robot
                 .cable_column(exit, anchor, &self.grid.point(point))
