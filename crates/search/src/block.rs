@@ -263,18 +263,23 @@ impl BlockScratch {
     #[inline(always)]
     fn insert(&mut self, eval: &Evaluator, p: usize, c: &Certificate, exits: &[usize]) {
         let base = p * POOL;
-        if self.certs[base..base + POOL].contains(&Some(*c)) {
-            return;
+        // One pass: whether `c` is pooled already, and the entry to replace (the first
+        // empty one, else the first least recently used).
+        let (mut k, mut oldest) = (0, u64::MAX);
+        for (j, (e, &t)) in self.certs[base..base + POOL]
+            .iter()
+            .zip(&self.stamp[base..base + POOL])
+            .enumerate()
+        {
+            let key = match e {
+                None => 0,
+                Some(e) if e == c => return,
+                Some(_) => t + 1,
+            };
+            if key < oldest {
+                (k, oldest) = (j, key);
+            }
         }
-        let k = (0..POOL)
-            .min_by_key(|&k| {
-                if self.certs[base + k].is_none() {
-                    0
-                } else {
-                    self.stamp[base + k] + 1
-                }
-            })
-            .expect("POOL > 0");
         self.tabulate(eval, p, k, Some(c));
         self.stamp[base + k] = self.clock;
         self.stats.pool_inserts += 1;
@@ -300,6 +305,24 @@ impl BlockScratch {
         let any = (acc[0] < 0.0) | (acc[1] < 0.0) | (acc[2] < 0.0) | (acc[3] < 0.0);
         if any {
             (0..POOL).find(|&k| s[k] + m[k] < l[k])
+        } else {
+            None
+        }
+    }
+
+    /// [`BlockScratch::decides`] at a leaf, whose suffix bounds are zero (`s + 0 − l` is
+    /// `s − l`, and `s + 0 < l` is `s < l`).
+    #[inline(always)]
+    fn decides_leaf(s: &Lanes, l: &Lanes) -> Option<usize> {
+        let mut acc = [f64::INFINITY; 4];
+        for k in 0..POOL {
+            let v = s[k] - l[k];
+            let a = &mut acc[k % 4];
+            *a = if v < *a { v } else { *a };
+        }
+        let any = (acc[0] < 0.0) | (acc[1] < 0.0) | (acc[2] < 0.0) | (acc[3] < 0.0);
+        if any {
+            (0..POOL).find(|&k| s[k] < l[k])
         } else {
             None
         }
@@ -520,9 +543,14 @@ impl Evaluator {
                             s[k] = prev[k] + t[k];
                         }
                         sc.s[d] = s;
-                        if (d <= shared || d == nc)
-                            && let Some(k) = BlockScratch::decides(&s, &sc.m[mb + d], &sc.l[p])
-                        {
+                        let hit = if d == nc {
+                            BlockScratch::decides_leaf(&s, &sc.l[p])
+                        } else if d <= shared {
+                            BlockScratch::decides(&s, &sc.m[mb + d], &sc.l[p])
+                        } else {
+                            None
+                        };
+                        if let Some(k) = hit {
                             sc.stamp[p * POOL + k] = sc.clock;
                             decided_at = Some(d);
                         }
