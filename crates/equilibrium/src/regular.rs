@@ -59,9 +59,6 @@ pub fn regular_cell(s: &Setup, pose: &Pose, psi_max: f64) -> bool {
     if s.n_eff != 5 || !(psi_max >= 0.0) {
         return false;
     }
-    let Some((bf, bm)) = second_order(s, pose, psi_max) else {
-        return false;
-    };
     let a = pose.augmented();
     let Some(c) = inverse(&a) else {
         return false;
@@ -80,6 +77,10 @@ pub fn regular_cell(s: &Setup, pose: &Pose, psi_max: f64) -> bool {
             return false;
         }
     }
+    // The second-order bounds only for the cells that pass the first-order test.
+    let Some((bf, bm)) = second_order(s, pose, psi_max) else {
+        return false;
+    };
     contracts(&enclosure(&c, &a, &d, (&bf, &bm), psi_max))
 }
 
