@@ -151,8 +151,11 @@ def test_search_releases_the_gil(robot: Robot) -> None:
 
 
 def test_workspace_releases_the_gil(robot: Robot) -> None:
-    duration, gap = _max_gap_while(lambda: robot.workspace(0, divisions=25))
-    assert duration > 0.2
+    # 41³ points: a grid beyond the column table's size, so its columns are computed point by
+    # point (about 0.45 s here; 26³ points, with the table, took 0.2 s once the table was
+    # built faster: too short a call to show anything).
+    duration, gap = _max_gap_while(lambda: robot.workspace(0, divisions=40))
+    assert duration > 0.2, "the call must be long enough to show anything"
     assert gap < 0.5 * duration, (duration, gap)
 
 
