@@ -291,41 +291,36 @@ impl BlockScratch {
     }
 
     /// The first pool entry of point `p` that decides the node with prefix sums `s` and
-    /// suffix bounds `m`, if any.
+    /// suffix bounds `m`, if any: the first lane with `s + m − l < 0` (⇔ `s + m < l`).
     #[inline(always)]
     fn decides(s: &Lanes, m: &Lanes, l: &Lanes) -> Option<usize> {
-        // The smallest `s + m − l` over the lanes, in four independent running minima
-        // (minpd); a NaN lane never decides.
-        let mut acc = [f64::INFINITY; 4];
-        for k in 0..POOL {
-            let v = s[k] + m[k] - l[k];
-            let a = &mut acc[k % 4];
-            *a = if v < *a { v } else { *a };
-        }
-        let any = (acc[0] < 0.0) | (acc[1] < 0.0) | (acc[2] < 0.0) | (acc[3] < 0.0);
-        if any {
-            (0..POOL).find(|&k| s[k] + m[k] < l[k])
-        } else {
-            None
-        }
+        first_negative(|k| s[k] + m[k] - l[k])
     }
 
     /// [`BlockScratch::decides`] at a leaf, whose suffix bounds are zero (`s + 0 − l` is
-    /// `s − l`, and `s + 0 < l` is `s < l`).
+    /// `s − l`).
     #[inline(always)]
     fn decides_leaf(s: &Lanes, l: &Lanes) -> Option<usize> {
-        let mut acc = [f64::INFINITY; 4];
-        for k in 0..POOL {
-            let v = s[k] - l[k];
-            let a = &mut acc[k % 4];
-            *a = if v < *a { v } else { *a };
-        }
-        let any = (acc[0] < 0.0) | (acc[1] < 0.0) | (acc[2] < 0.0) | (acc[3] < 0.0);
-        if any {
-            (0..POOL).find(|&k| s[k] < l[k])
-        } else {
-            None
-        }
+        first_negative(|k| s[k] - l[k])
+    }
+}
+
+/// The first lane `k` with `v(k)` below zero, if any: first the smallest value over the
+/// lanes, in four independent running minima (minpd; a NaN lane is never below zero), then
+/// the lane (`v` is evaluated again: cheaper than keeping the values).
+#[inline(always)]
+fn first_negative(v: impl Fn(usize) -> f64) -> Option<usize> {
+    let mut acc = [f64::INFINITY; 4];
+    for k in 0..POOL {
+        let x = v(k);
+        let a = &mut acc[k % 4];
+        *a = if x < *a { x } else { *a };
+    }
+    let any = (acc[0] < 0.0) | (acc[1] < 0.0) | (acc[2] < 0.0) | (acc[3] < 0.0);
+    if any {
+        (0..POOL).find(|&k| v(k) < 0.0)
+    } else {
+        None
     }
 }
 

@@ -177,9 +177,8 @@ impl Evaluator {
     pub fn fill(&self, p: &mut Problem, arr: &Arrangement, point: usize) -> bool {
         match &self.table {
             Some(table) => {
-                let n_exits = self.robot.exits.len();
                 for (i, (&e, &a)) in arr.exits.iter().zip(&arr.anchors).enumerate() {
-                    match table[(point * self.n_anchors + a) * n_exits + e] {
+                    match table[self.at(e, a, point)] {
                         Some(c) => p.w_tp.set_column(i, &c),
                         None => return false,
                     }
@@ -198,12 +197,19 @@ impl Evaluator {
     #[inline]
     pub fn column(&self, exit: usize, anchor: usize, point: usize) -> Option<Vector6<f64>> {
         match &self.table {
-            Some(table) => table[(point * self.n_anchors + anchor) * self.robot.exits.len() + exit],
+            Some(table) => table[self.at(exit, anchor, point)],
             None => self
                 .robot
                 .cable_column(exit, anchor, &self.grid.point(point))
                 .map(|c| arms(c, 1.0 / self.units.length)),
         }
+    }
+
+    /// The index in the column table of the cable from `exit` to `anchor` at grid point
+    /// `point` (the layout of [`Evaluator::new`]'s loops).
+    #[inline]
+    fn at(&self, exit: usize, anchor: usize, point: usize) -> usize {
+        (point * self.n_anchors + anchor) * self.robot.exits.len() + exit
     }
 
     /// Writes W_TP of arrangement `arr` with the plate at `x` into `p` (any point, not only
