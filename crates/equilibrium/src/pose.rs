@@ -213,9 +213,13 @@ impl Pose {
             }
         }
         let (com, wt) = (s.com, s.weight);
-        std::array::from_fn(|l| {
+        // A plain loop, not `array::from_fn`: its closure was sometimes left out of line
+        // (with the call to det6 behind it), depending on how the crate's code units fell.
+        let mut out = [0.0f64; L];
+        for l in 0..L {
             if bad[l] {
-                return f64::NAN;
+                out[l] = f64::NAN;
+                continue;
             }
             // [M | w′] of this lane, columns first ([`effective`], [`det`]).
             let mut a = [[0.0f64; 6]; 6];
@@ -266,12 +270,13 @@ impl Pose {
             for col in &a[..5] {
                 bound *= norm(col);
             }
-            if bound > 0.0 {
+            out[l] = if bound > 0.0 {
                 det6(&mut a) / bound
             } else {
                 0.0
-            }
-        })
+            };
+        }
+        out
     }
 
     /// A = [M | w′] (scaled, 6 × 6; n_eff = 5: its first five columns are M's).
