@@ -197,37 +197,47 @@ fn contracts(g: &[[f64; 6]; 6]) -> bool {
 fn first_order(s: &Setup, pose: &Pose) -> SMatrix<f64, 6, 18> {
     let inv_l = 1.0 / s.length;
     let inv_f = 1.0 / s.force;
-    let mut d = SMatrix::<f64, 6, 18>::zeros();
+    // Column-major: column 6i + k is column k of D_i.
+    let mut d = [[0.0f64; 6]; 18];
+    // e_i × v for the three axes, written out.
+    let turn = |i: usize, v: &Vector3<f64>| match i {
+        0 => Vector3::new(0.0, -v.z, v.y),
+        1 => Vector3::new(v.z, 0.0, -v.x),
+        _ => Vector3::new(-v.y, v.x, 0.0),
+    };
     for i in 0..3 {
-        let axis = Vector3::ith(i, 1.0);
-        let drc = axis.cross(&pose.rc);
-        let wm = drc.cross(&s.weight) * (inv_l * inv_f);
-        for r in 0..3 {
-            d[(3 + r, 6 * i + 5)] = wm[r];
-        }
-        for j in 0..s.n {
-            let (r, u, len) = (pose.r[j], pose.u[j], pose.len[j]);
-            let dr = axis.cross(&r);
+        let wm = turn(i, &pose.rc).cross(&s.weight) * (inv_l * inv_f);
+        d[6 * i + 5][3] = wm.x;
+        d[6 * i + 5][4] = wm.y;
+        d[6 * i + 5][5] = wm.z;
+    }
+    for j in 0..s.n {
+        let (r, u, len) = (pose.r[j], pose.u[j], pose.len[j]);
+        // The column it adds to (and, for a loop strand, its share of w′'s column).
+        let (k, h) = if j < 2 * s.n_loops {
+            let h = s.diff[j / 2] / 2.0 * inv_f;
+            (j / 2, Some(if j % 2 == 0 { h } else { -h }))
+        } else {
+            (s.n_loops + (j - 2 * s.n_loops), None)
+        };
+        for i in 0..3 {
+            let dr = turn(i, &r);
             let du = (u * u.dot(&dr) - dr) / len;
             let dm = (dr.cross(&u) + r.cross(&du)) * inv_l;
             let col = [du.x, du.y, du.z, dm.x, dm.y, dm.z];
-            if j < 2 * s.n_loops {
-                let k = j / 2;
-                let h = s.diff[k] / 2.0 * inv_f;
-                let h = if j % 2 == 0 { h } else { -h };
-                for r in 0..6 {
-                    d[(r, 6 * i + k)] += col[r];
-                    d[(r, 6 * i + 5)] += col[r] * h;
-                }
-            } else {
-                let k = s.n_loops + (j - 2 * s.n_loops);
-                for r in 0..6 {
-                    d[(r, 6 * i + k)] = col[r];
+            let c = &mut d[6 * i + k];
+            for (x, y) in c.iter_mut().zip(col) {
+                *x += y;
+            }
+            if let Some(h) = h {
+                let w = &mut d[6 * i + 5];
+                for (x, y) in w.iter_mut().zip(col) {
+                    *x += y * h;
                 }
             }
         }
     }
-    d
+    SMatrix::<f64, 6, 18>::from_column_slice(d.as_flattened())
 }
 
 /// B, per column of A for its force rows and its moment rows: a bound on |d²A/dt²| along ψ = t n (|n| = 1) anywhere in the cell
