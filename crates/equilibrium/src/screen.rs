@@ -68,6 +68,12 @@ pub struct Screen {
     /// a hint for the order of its stages (reset with the pool, so the arrangement's own).
     pub last_found: bool,
     band: CellBand,
+    /// The solution of the last LP found feasible for this arrangement (when `has_hint`):
+    /// where the next LP starts ([`Lp::start`]; the box's centre before the first, which
+    /// still makes each level of its recursion start where the level above stands). Any
+    /// start decides as any other, so this changes how fast, not what, the LPs decide.
+    hint: [f64; MAXD],
+    has_hint: bool,
     /// Certificates learnt for the current arrangement (a ring, cleared when the setup
     /// changes). A certificate only ever rejects a cell whose LP is infeasible beyond the
     /// LP's own tolerance ([`CellBand::certifies`]), so the pool saves LPs without changing
@@ -182,6 +188,8 @@ impl Screen {
             last_stop: None,
             last_found: false,
             band: CellBand::default(),
+            hint: [0.0; MAXD],
+            has_hint: false,
             pool: [Vector6::zeros(); POOL],
             n_pool: 0,
             key: [(Vector3::zeros(), Vector3::zeros()); crate::setup::MAX_CABLES],
@@ -573,7 +581,19 @@ impl Screen {
             return true;
         }
         let (mut x, mut basis) = ([0.0; MAXD], [NONE; MAXD]);
+        self.lp.start = self.pooling.then(|| {
+            if self.has_hint {
+                self.hint
+            } else {
+                let lp = &self.lp;
+                std::array::from_fn(|k| 0.5 * (lp.lo[k] + lp.hi[k]))
+            }
+        });
         let feasible = self.lp.solve(&mut x, &mut basis);
+        if feasible {
+            self.hint = x;
+            self.has_hint = true;
+        }
         if !feasible && self.pooling {
             self.learn();
             // The conflict's rows to the front, in the order the recursion found them.
@@ -608,6 +628,7 @@ impl Screen {
         }
         if !same {
             self.n_pool = 0;
+            self.has_hint = false;
             self.last_stop = None;
             self.last_found = false;
             self.order = IDENTITY;

@@ -59,6 +59,14 @@ pub struct Lp {
     pub nobj: usize,
     /// Feasibility tolerance on the normalised rows (absolute, in the units of `x`).
     pub eps: f64,
+    /// For a problem without objectives (`nobj` = 0): the point the incremental solve
+    /// starts from, clamped into the box (by default the box's centre). Any start is exact:
+    /// when the point so far violates a row, a point of the rows so far that satisfies it
+    /// exists on its hyperplane if any does (the segment between the two crosses it), so
+    /// the recursion there decides. With a start, each level of the recursion starts where
+    /// the level above stands, projected (the same argument holds there). A start near the
+    /// solution leaves fewer rows violated, hence fewer recursions.
+    pub start: Option<[f64; MAXD]>,
     /// After [`Lp::solve`] returned `false`: the ids of the constraints (rows or box bounds)
     /// that the recursion found in conflict, the first `n_conflict` entries — the violated
     /// rows it descended through and the pair that met in one dimension (or the constant row
@@ -89,6 +97,7 @@ impl Lp {
             obj: [[0.0; MAXD]; MAXD + 1],
             nobj: 0,
             eps: 1e-10,
+            start: None,
             conflict: [NONE; MAXD + 2],
             n_conflict: 0,
             levels: Box::new([[Row::ZERO; MAXROWS]; MAXD + 1]),
@@ -138,6 +147,11 @@ impl Lp {
             ids: [NONE; MAXD + 2],
             n: 0,
         };
+        let start = if self.nobj == 0 {
+            self.start.as_ref()
+        } else {
+            None
+        };
         let ok = rec(
             &mut self.levels[..],
             self.m,
@@ -149,6 +163,7 @@ impl Lp {
             &self.obj,
             self.nobj,
             self.eps,
+            start,
             x,
             basis,
             &mut conflict,
@@ -209,6 +224,7 @@ fn rec(
     obj: &[[f64; MAXD]; MAXD + 1],
     nobj: usize,
     eps: f64,
+    start: Option<&[f64; MAXD]>,
     x: &mut [f64; MAXD],
     basis: &mut [u16; MAXD],
     conflict: &mut Conflict,
@@ -217,7 +233,7 @@ fn rec(
         ($($n:literal)*) => {
             match d {
                 $($n => rec_in::<$n>(
-                    levels, m, lo, hi, lo_id, hi_id, obj, nobj, eps, x, basis, conflict,
+                    levels, m, lo, hi, lo_id, hi_id, obj, nobj, eps, start, x, basis, conflict,
                 ),)*
                 _ => false,
             }
@@ -237,6 +253,7 @@ fn rec_in<const D: usize>(
     obj: &[[f64; MAXD]; MAXD + 1],
     nobj: usize,
     eps: f64,
+    start: Option<&[f64; MAXD]>,
     x: &mut [f64; MAXD],
     basis: &mut [u16; MAXD],
     conflict: &mut Conflict,
@@ -301,18 +318,26 @@ fn rec_in<const D: usize>(
         }
         return true;
     }
-    // d ≥ 2: start at the box's lexicographic optimum.
-    for k in 0..d {
-        let sg = first_sign(obj, nobj, k);
-        if sg > 0.0 {
-            x[k] = hi[k];
-            basis[k] = hi_id[k];
-        } else if sg < 0.0 {
-            x[k] = lo[k];
-            basis[k] = lo_id[k];
-        } else {
-            x[k] = 0.5 * (lo[k] + hi[k]);
+    // d ≥ 2: start at the given start, clamped into the box, or else at the box's
+    // lexicographic optimum.
+    if let Some(x0) = start {
+        for k in 0..d {
+            x[k] = x0[k].max(lo[k]).min(hi[k]);
             basis[k] = NONE;
+        }
+    } else {
+        for k in 0..d {
+            let sg = first_sign(obj, nobj, k);
+            if sg > 0.0 {
+                x[k] = hi[k];
+                basis[k] = hi_id[k];
+            } else if sg < 0.0 {
+                x[k] = lo[k];
+                basis[k] = lo_id[k];
+            } else {
+                x[k] = 0.5 * (lo[k] + hi[k]);
+                basis[k] = NONE;
+            }
         }
     }
     for i in 0..m {
@@ -419,8 +444,16 @@ fn rec_in<const D: usize>(
         };
         let mut x2 = [0.0; MAXD];
         let mut b2 = [NONE; MAXD];
+        // Without objectives, the level below starts where this one stands (any start is
+        // exact there too).
+        let mut s2 = [0.0; MAXD];
+        for l in 0..dd {
+            s2[l] = x[map[l]];
+        }
+        let start2 = (start.is_some() && nobj == 0).then_some(&s2);
         if !rec(
-            rest, m2, dd, &lo2, &hi2, &lid2, &hid2, obj2, nobj, eps, &mut x2, &mut b2, conflict,
+            rest, m2, dd, &lo2, &hi2, &lid2, &hid2, obj2, nobj, eps, start2, &mut x2, &mut b2,
+            conflict,
         ) {
             conflict.push(ri.id);
             return false;
@@ -545,6 +578,95 @@ mod tests {
         assert!(
             infeasible > 500 && checked == infeasible,
             "{infeasible} {checked}"
+        );
+    }
+
+    /// A start anywhere ([`Lp::start`], clamped into the box, and carried down the
+    /// recursion) decides every feasibility LP as the default start does, on random 2- to
+    /// 6-dimensional LPs, near-infeasible ones included (right-hand sides shrunk toward the
+    /// edge of feasibility); only LPs within 10⁻⁷ of the edge may differ, and those are
+    /// left out. A feasible answer satisfies every row (within eps) and the box; an
+    /// infeasible one names a conflict set that is infeasible alone.
+    #[test]
+    fn any_start_decides_as_the_default_start() {
+        let mut rng = cablespace_model::rng::SplitMix64::new(11);
+        let (mut feasible, mut infeasible, mut edge) = (0, 0, 0);
+        for case in 0..6000 {
+            let d = 2 + case % 5;
+            let m = 4 + rng.below(12);
+            let mut rows = Vec::new();
+            let (mut lo, mut hi) = ([0.0; MAXD], [0.0; MAXD]);
+            for k in 0..d {
+                lo[k] = rng.range(-1.0, 0.0);
+                hi[k] = rng.range(0.0, 1.0);
+            }
+            let shift = rng.range(-0.6, 0.3) * (case % 3) as f64;
+            for _ in 0..m {
+                let a: Vec<f64> = (0..MAXD).map(|_| rng.range(-1.0, 1.0)).collect();
+                rows.push((a, rng.range(-0.3, 0.3) + shift));
+            }
+            let build = |db: f64, start: Option<[f64; MAXD]>| {
+                let mut lp = Lp::new();
+                lp.d = d;
+                lp.lo = lo;
+                lp.hi = hi;
+                for k in 0..d {
+                    lp.lo_id[k] = 100 + k as u16;
+                    lp.hi_id[k] = 200 + k as u16;
+                }
+                for (id, (a, b)) in rows.iter().enumerate() {
+                    lp.push(a, b + db, id as u16);
+                }
+                lp.start = start;
+                lp
+            };
+            let solve = |lp: &mut Lp| {
+                let (mut x, mut basis) = ([0.0; MAXD], [NONE; MAXD]);
+                let ok = lp.solve(&mut x, &mut basis);
+                (ok, x)
+            };
+            let (default, _) = solve(&mut build(0.0, None));
+            if solve(&mut build(1e-7, None)).0 != solve(&mut build(-1e-7, None)).0 {
+                edge += 1;
+                continue;
+            }
+            for _ in 0..4 {
+                // Starts inside the box and beyond it.
+                let start: [f64; MAXD] = std::array::from_fn(|_| rng.range(-1.5, 1.5));
+                let mut lp = build(0.0, Some(start));
+                let (ok, x) = solve(&mut lp);
+                assert_eq!(ok, default, "case {case}: start {start:?}");
+                if ok {
+                    for k in 0..d {
+                        assert!(
+                            x[k] >= lo[k] - 1e-12 && x[k] <= hi[k] + 1e-12,
+                            "case {case}"
+                        );
+                    }
+                    for r in &lp.rows()[..lp.m] {
+                        let v: f64 = (0..d).map(|l| r.a[l] * x[l]).sum();
+                        assert!(v <= r.b + 1e-9, "case {case}: row {} by {}", r.id, v - r.b);
+                    }
+                } else {
+                    let ids: Vec<u16> = lp.conflict[..lp.n_conflict].to_vec();
+                    let mut sub = build(0.0, None);
+                    sub.m = 0;
+                    for &id in ids.iter().filter(|&&id| (id as usize) < m) {
+                        let (a, b) = &rows[id as usize];
+                        sub.push(a, *b, id);
+                    }
+                    assert!(!solve(&mut sub).0, "case {case}: {ids:?} alone is feasible");
+                }
+            }
+            if default {
+                feasible += 1;
+            } else {
+                infeasible += 1;
+            }
+        }
+        assert!(
+            feasible > 1000 && infeasible > 1000 && edge < 100,
+            "{feasible} feasible, {infeasible} infeasible, {edge} at the edge"
         );
     }
 }
