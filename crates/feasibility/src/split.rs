@@ -327,4 +327,50 @@ mod tests {
         println!("{compared} compared, {held} held, {rejected} rejected by the prefilter");
         assert!(compared > 10_000 && held > 1_000 && rejected > 1_000);
     }
+
+    /// A problem taken to its force unit once ([`Problem::in_force_unit`], as the search
+    /// does with its template) is the problem every test scales to anyway: the algorithm
+    /// sees the same numbers bit for bit, so it answers alike, with the same certificate —
+    /// on random problems with t_max over eight octaves (its rounding edges included), moment
+    /// arms beyond the length unit's range, both modes.
+    #[test]
+    fn a_problem_in_its_force_unit_is_the_problem_the_tests_see() {
+        let mut rng = Rng::new(41);
+        let (mut scaled, mut same_cert) = (0, 0);
+        for case in 0..3000 {
+            let band = case % 2 == 0;
+            let mut p = random_problem(&mut rng, band);
+            // t_max from 2 to 512 N, every tenth one on an edge of the rounding of log2.
+            let e = rng.range(1.0, 9.0);
+            let e = if case % 10 == 0 { e.floor() + 0.5 } else { e };
+            p.t_max = 2f64.powf(e);
+            p.t_min = p.t_max / 50.0;
+            p.wrench *= p.t_max / 50.0;
+            if case % 7 == 0 {
+                // Moment arms far beyond the length unit's range.
+                for j in 0..8 {
+                    for i in 3..6 {
+                        p.w_tp[(i, j)] *= 200.0;
+                    }
+                }
+            }
+            let q = p.in_force_unit();
+            assert_eq!(q.in_units(q.units()), p.in_units(p.units()), "case {case}");
+            if q != p {
+                scaled += 1;
+                assert_eq!(q.units().force, 1.0, "case {case}");
+            }
+            let tol = DEFAULT_TOL;
+            let (mut a, mut b) = (
+                FastSeidel::new(Variant::R2Reuse),
+                FastSeidel::new(Variant::R2Reuse),
+            );
+            let (x, y) = (a.counts_at(&p, tol, 0), b.counts_at(&q, tol, 0));
+            assert_eq!(x, y, "case {case}");
+            assert_eq!(a.last_certificate(), b.last_certificate(), "case {case}");
+            same_cert += a.last_certificate().is_some() as u32;
+        }
+        assert!(scaled > 2000, "{scaled} problems scaled");
+        assert!(same_cert > 300, "{same_cert} certificates compared");
+    }
 }
