@@ -206,21 +206,6 @@ impl Problem {
         }
     }
 
-    /// This problem with its tensions and forces divided by its force unit F (moments by F;
-    /// [`Problem::units`]), when the result's own force unit is 1: the algorithms' first
-    /// step ([`Problem::in_units`]) then gives, from it, the very problem it gives from this
-    /// one (powers of two, bit for bit), and needs no copy when the length unit is 1 too.
-    /// Otherwise the problem itself. F depends on `t_max` alone, so a search scales its
-    /// template once instead of every test its copy.
-    pub fn in_force_unit(&self) -> Problem {
-        let f = pow2_near(self.t_max);
-        let q = self.in_units(Units {
-            force: f,
-            length: 1.0,
-        });
-        if pow2_near(q.t_max) == 1.0 { q } else { *self }
-    }
-
     /// This problem in units `u`: tensions and forces divided by F, moments by F·L, moment
     /// arms by L. Exact (powers of two) unless an entry under- or overflows.
     pub fn in_units(&self, u: Units) -> Problem {

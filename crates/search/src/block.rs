@@ -466,9 +466,7 @@ impl Evaluator {
         sc.tested.resize(b, np as u32);
         sc.pruned.clear();
         sc.pruned.resize(b, false);
-        // In the force unit the algorithm scales every test to: the same numbers, without a
-        // copy of the problem per test (`Problem::in_force_unit`).
-        let mut prob = self.template().in_force_unit();
+        let mut prob = *self.template();
         let mut alive = b;
         for step in 0..np {
             let p = sc.order[step];
