@@ -201,6 +201,8 @@ fn block_evaluation_equals_one_arrangement_at_a_time() {
     let never = || false;
     for mode in [Mode::Hybrid, Mode::Platform] {
         let eval = Evaluator::new(&robot, mode, &robot.workspace.grid, DEFAULT_TOL);
+        // The walk takes the prepared path here (no per-test check or scaling).
+        assert!(eval.prepared(), "{mode}");
         let mut scratch = BlockScratch::new(&eval);
         let mut algo = by_name(DEFAULT_ALGORITHM).unwrap();
         let mut single = by_name(DEFAULT_ALGORITHM).unwrap();
@@ -248,6 +250,34 @@ fn block_evaluation_equals_one_arrangement_at_a_time() {
             assert!(st.pool_hits > before.pool_hits, "{mode}: no pool hit");
         }
     }
+}
+
+/// The walk skips the per-test check only where a check of the whole column table shows
+/// it needless (`Evaluator::prepared`): with a tolerance that every test refuses it is not
+/// shown, and the walk on the checked path refuses as one arrangement at a time does.
+#[test]
+fn block_evaluation_without_the_prepared_path_refuses_alike() {
+    use cablespace::feasibility::{DEFAULT_ALGORITHM, by_name};
+    use cablespace::search::BlockScratch;
+    use cablespace::search::search::chunk_len;
+    let robot = robot_on_small_grid();
+    let chunk = chunk_len(&robot);
+    let arrs: Vec<_> = (0..chunk)
+        .map(|id| robot.arrangement(id).unwrap())
+        .collect();
+    let mut algo = by_name(DEFAULT_ALGORITHM).unwrap();
+    let mut single = by_name(DEFAULT_ALGORITHM).unwrap();
+    let mut out = Vec::new();
+    let bad = Evaluator::new(&robot, Mode::Hybrid, &robot.workspace.grid, -1.0);
+    assert!(!bad.prepared());
+    let mut scratch = BlockScratch::new(&bad);
+    let block = bad.evaluate_block(&arrs, algo.as_mut(), &mut scratch, None, &mut out, &|| {
+        false
+    });
+    let one = bad.evaluate(&arrs[0], single.as_mut(), None);
+    assert!(block.is_err() && one.is_err(), "{block:?} {one:?}");
+    let ok = Evaluator::new(&robot, Mode::Hybrid, &robot.workspace.grid, DEFAULT_TOL);
+    assert!(ok.prepared());
 }
 
 /// Pruning inside a block is sound: with a threshold, every arrangement that reaches it

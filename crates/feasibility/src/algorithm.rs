@@ -117,6 +117,20 @@ pub trait Feasibility: Send {
         self.counts(p, tol)
     }
 
+    /// [`Feasibility::counts_at`] for a problem its caller has shown valid beforehand —
+    /// [`crate::check_problem_fast`] passes on it and `tol` is finite and ≥ 0 — so the
+    /// per-test check may be skipped: the search's block walk, whose problems are a checked
+    /// template with the columns of a checked table. The same answer as `counts_at`; by
+    /// default it is `counts_at`.
+    fn counts_at_prepared(
+        &mut self,
+        p: &Problem,
+        tol: f64,
+        slot: usize,
+    ) -> Result<bool, FeasibilityError> {
+        self.counts_at(p, tol, slot)
+    }
+
     /// The verified Farkas certificate behind the last `false` of [`Feasibility::counts`] or
     /// [`Feasibility::counts_at`], when the algorithm had one (the reuse algorithms: a
     /// certificate that holds with the margins of [`crate::SplitCert`]). The search keeps

@@ -735,6 +735,18 @@ impl Feasibility for FastSeidel {
         self.in_units(p, tol, |s, q, t| s.counts_at_u(q, t, slot))
     }
 
+    fn counts_at_prepared(
+        &mut self,
+        p: &Problem,
+        tol: f64,
+        slot: usize,
+    ) -> Result<bool, FeasibilityError> {
+        debug_assert!(check_problem_fast(p).is_ok() && check_tol(tol).is_ok());
+        self.stats.tests += 1;
+        self.last_cert = None;
+        self.in_units(p, tol, |s, q, t| s.counts_at_u(q, t, slot))
+    }
+
     fn forget(&mut self) {
         self.reset();
         self.slots.clear();

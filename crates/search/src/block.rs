@@ -467,6 +467,7 @@ impl Evaluator {
         sc.pruned.clear();
         sc.pruned.resize(b, false);
         let mut prob = *self.template();
+        let prepared = self.prepared();
         let mut alive = b;
         for step in 0..np {
             let p = sc.order[step];
@@ -575,9 +576,12 @@ impl Evaluator {
                     // The algorithm's own ring of recent certificates would hold those of
                     // the previous arrangements at this point: the pool has them already.
                     algo.reset();
-                    let feasible = algo
-                        .counts_at(&prob, self.tol(), i)
-                        .map_err(|source| BlockError { index: i, source })?;
+                    let feasible = if prepared {
+                        algo.counts_at_prepared(&prob, self.tol(), i)
+                    } else {
+                        algo.counts_at(&prob, self.tol(), i)
+                    }
+                    .map_err(|source| BlockError { index: i, source })?;
                     if feasible {
                         sc.n_feasible[i] += 1;
                     } else if pool && let Some(c) = algo.last_certificate() {

@@ -6,7 +6,8 @@
 //! building W_TP for an arrangement is then a gather of n_c columns.
 
 use cablespace_feasibility::{
-    Band, Feasibility, FeasibilityError, MAX_CABLES, Problem, Units, length_unit, pow2_near,
+    Band, Feasibility, FeasibilityError, MAX_CABLES, Problem, Units, check_problem_fast,
+    length_unit, pow2_near,
 };
 use cablespace_model::{Arrangement, Grid, Mode, Robot};
 use nalgebra::{SMatrix, Vector3, Vector6};
@@ -37,6 +38,9 @@ pub struct Evaluator {
     /// n_c·n_e reads was a cache miss: 5 % of the default search).
     table: Option<Vec<Option<Vector6<f64>>>>,
     template: Problem,
+    /// Whether every problem of the template and the table's columns is valid and in units
+    /// of one, shown once here ([`Evaluator::prepared`]).
+    prepared: bool,
     /// Unique per construction (clones share it: same contents): what a
     /// [`crate::BlockScratch`] was built for.
     id: u64,
@@ -106,6 +110,7 @@ impl Evaluator {
             band,
         }
         .in_units(units);
+        let prepared = table.as_ref().is_some_and(|t| prepared(t, &template, tol));
         Evaluator {
             robot: robot.clone(),
             mode,
@@ -115,8 +120,18 @@ impl Evaluator {
             n_anchors,
             table,
             template,
+            prepared,
             id: NEXT_ID.fetch_add(1, Ordering::Relaxed),
         }
+    }
+
+    /// Whether the problems the block walk builds (the template with W_TP columns of the
+    /// table) are all valid for the algorithms, shown once: every column finite (a problem
+    /// of finite columns and a valid template passes `check_problem`, hence its fast form),
+    /// the template valid, the tolerance finite and ≥ 0. The walk then calls
+    /// [`Feasibility::counts_at_prepared`], which skips the per-test check.
+    pub fn prepared(&self) -> bool {
+        self.prepared
     }
 
     /// The identity of this evaluator (shared by its clones).
@@ -278,6 +293,15 @@ pub fn robot_units(robot: &Robot) -> Units {
         force: pow2_near(robot.tension_max),
         length: length_unit(arm),
     }
+}
+
+/// [`Evaluator::prepared`] for a column table and a template.
+fn prepared(table: &[Option<Vector6<f64>>], template: &Problem, tol: f64) -> bool {
+    let columns = table
+        .iter()
+        .flatten()
+        .all(|c| c.iter().all(|x| x.is_finite()));
+    columns && check_problem_fast(template).is_ok() && tol.is_finite() && tol >= 0.0
 }
 
 /// A W_TP column with its moment rows divided by the length unit (`il` = 1/L).
