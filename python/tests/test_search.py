@@ -145,7 +145,9 @@ def _max_gap_while(work: Callable[[], object]) -> tuple[float, float]:
 
 
 def test_search_releases_the_gil(robot: Robot) -> None:
-    duration, gap = _max_gap_while(lambda: robot.search(divisions=3, single_candidates=REDUCED))
+    # 6³ points (divisions 3, 4³ points, took 0.3 s on a fast machine: too short to show
+    # anything).
+    duration, gap = _max_gap_while(lambda: robot.search(divisions=5, single_candidates=REDUCED))
     assert duration > 0.3, "the search must be long enough to show anything"
     assert gap < 0.5 * duration, (duration, gap)
 
