@@ -169,6 +169,48 @@ impl Pose {
         rots: &[Matrix3<f64>; L],
         cols: &mut Lanes<L>,
     ) -> [f64; L] {
+        #[cfg(target_arch = "x86_64")]
+        #[allow(unsafe_code)]
+        if std::is_x86_feature_detected!("avx2") {
+            // SAFETY: this CPU has AVX2 (just checked).
+            return unsafe { Pose::g_normalised_lanes_avx2(s, p, rots, cols) };
+        }
+        Pose::g_normalised_lanes_body(s, p, rots, cols)
+    }
+
+    /// [`Pose::g_normalised_lanes`] compiled for AVX2 (the determinant's selects as blends):
+    /// the same operations in the same order (Rust never fuses or reorders floating-point
+    /// arithmetic), so the same values bit for bit.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    #[allow(unsafe_code)]
+    unsafe fn g_normalised_lanes_avx2<const L: usize>(
+        s: &Setup,
+        p: &Vector3<f64>,
+        rots: &[Matrix3<f64>; L],
+        cols: &mut Lanes<L>,
+    ) -> [f64; L] {
+        Pose::g_normalised_lanes_body(s, p, rots, cols)
+    }
+
+    /// [`Pose::g_normalised_lanes`] without the AVX2 path, whatever the CPU (the tests
+    /// compare both).
+    pub fn g_normalised_lanes_portable<const L: usize>(
+        s: &Setup,
+        p: &Vector3<f64>,
+        rots: &[Matrix3<f64>; L],
+        cols: &mut Lanes<L>,
+    ) -> [f64; L] {
+        Pose::g_normalised_lanes_body(s, p, rots, cols)
+    }
+
+    #[inline(always)]
+    fn g_normalised_lanes_body<const L: usize>(
+        s: &Setup,
+        p: &Vector3<f64>,
+        rots: &[Matrix3<f64>; L],
+        cols: &mut Lanes<L>,
+    ) -> [f64; L] {
         if s.n_eff != 5 {
             return std::array::from_fn(|l| Pose::g_normalised_rot(s, p, &rots[l]));
         }
@@ -213,14 +255,11 @@ impl Pose {
             }
         }
         let (com, wt) = (s.com, s.weight);
-        // A plain loop, not `array::from_fn`: its closure was sometimes left out of line
-        // (with the call to det6 behind it), depending on how the crate's code units fell.
-        let mut out = [0.0f64; L];
+        // Plain loops, not `array::from_fn`: its closure was sometimes left out of line,
+        // depending on how the crate's code units fell.
+        let mut aa = [[[0.0f64; L]; 6]; 6];
+        let mut bound = [0.0f64; L];
         for l in 0..L {
-            if bad[l] {
-                out[l] = f64::NAN;
-                continue;
-            }
             // [M | w′] of this lane, columns first ([`effective`], [`det`]).
             let mut a = [[0.0f64; 6]; 6];
             let m = &rots[l];
@@ -266,12 +305,26 @@ impl Pose {
                 }
                 t.sqrt()
             };
-            let mut bound = norm(&a[5]);
+            let mut b = norm(&a[5]);
             for col in &a[..5] {
-                bound *= norm(col);
+                b *= norm(col);
             }
-            out[l] = if bound > 0.0 {
-                det6(&mut a) / bound
+            bound[l] = b;
+            for k in 0..6 {
+                for r in 0..6 {
+                    aa[k][r][l] = a[k][r];
+                }
+            }
+        }
+        // Every lane's determinant at once ([`det6_lanes`], bit for bit [`det6`]); a lane
+        // with a bad cable is NaN whatever its matrix holds.
+        let det = det6_lanes(&mut aa);
+        let mut out = [0.0f64; L];
+        for l in 0..L {
+            out[l] = if bad[l] {
+                f64::NAN
+            } else if bound[l] > 0.0 {
+                det[l] / bound[l]
             } else {
                 0.0
             };
@@ -450,6 +503,97 @@ pub(crate) fn det6(a: &mut [[f64; 6]; 6]) -> f64 {
     if odd { res * -1.0 } else { res }
 }
 
+/// [`det6`] of `L` matrices at once, lane by lane bit for bit: the same operations in the
+/// same order on each lane, the pivot's row chosen and swapped by selects rather than
+/// branches (a lane whose pivot is zero skips its step as [`det6`] does), so that the lanes
+/// run on packed registers without mispredicted branches. `a[k][r][l]`: entry (r, k) of
+/// lane `l`'s matrix (destroyed).
+#[inline(always)]
+pub(crate) fn det6_lanes<const L: usize>(a: &mut [[[f64; L]; 6]; 6]) -> [f64; L] {
+    // One step per pivot, each with constant bounds (fully unrolled).
+    let mut odd = [false; L];
+    lu_step::<0, L>(a, &mut odd);
+    lu_step::<1, L>(a, &mut odd);
+    lu_step::<2, L>(a, &mut odd);
+    lu_step::<3, L>(a, &mut odd);
+    lu_step::<4, L>(a, &mut odd);
+    lu_step::<5, L>(a, &mut odd);
+    let mut res = [1.0f64; L];
+    for (i, col) in a.iter().enumerate() {
+        for l in 0..L {
+            res[l] *= col[i][l];
+        }
+    }
+    #[allow(clippy::neg_multiply)]
+    for l in 0..L {
+        res[l] = if odd[l] { res[l] * -1.0 } else { res[l] };
+    }
+    res
+}
+
+/// Step `I` of [`det6_lanes`]: the pivot of column `I` per lane, the swap of rows `I` and
+/// the pivot's (selects), the multipliers and the update of the later columns (lanes whose
+/// pivot is zero unchanged).
+#[inline(always)]
+fn lu_step<const I: usize, const L: usize>(a: &mut [[[f64; L]; 6]; 6], odd: &mut [bool; L]) {
+    // The first largest |entry| of the column on or below the diagonal, per lane.
+    let mut piv = [I; L];
+    let mut best = [0.0f64; L];
+    for l in 0..L {
+        best[l] = a[I][I][l].abs();
+    }
+    for r in I + 1..6 {
+        for l in 0..L {
+            let v = a[I][r][l].abs();
+            let take = v > best[l];
+            piv[l] = if take { r } else { piv[l] };
+            best[l] = if take { v } else { best[l] };
+        }
+    }
+    // Rows I and piv swapped in columns I.. (no lane swaps where piv = I, which is every
+    // lane whose pivot is zero: its column is then zero on and below the diagonal, or NaN
+    // below a zero).
+    for l in 0..L {
+        odd[l] ^= piv[l] != I;
+    }
+    for k in I..6 {
+        let top = a[k][I];
+        let mut new_top = top;
+        for r in I + 1..6 {
+            for l in 0..L {
+                let here = piv[l] == r;
+                let v = a[k][r][l];
+                new_top[l] = if here { v } else { new_top[l] };
+                a[k][r][l] = if here { top[l] } else { v };
+            }
+        }
+        a[k][I] = new_top;
+    }
+    let diag = a[I][I];
+    let mut go = [false; L];
+    let mut inv = [0.0f64; L];
+    for l in 0..L {
+        go[l] = diag[l] != 0.0;
+        inv[l] = 1.0 / diag[l];
+    }
+    for r in I + 1..6 {
+        for l in 0..L {
+            let v = a[I][r][l];
+            a[I][r][l] = if go[l] { v * inv[l] } else { v };
+        }
+    }
+    let c = a[I];
+    for k in I + 1..6 {
+        let p = a[k][I];
+        for r in I + 1..6 {
+            for l in 0..L {
+                let v = a[k][r][l];
+                a[k][r][l] = if go[l] { v + -p[l] * c[r][l] } else { v };
+            }
+        }
+    }
+}
+
 /// det[m | w] divided by the product of the column norms (see [`Pose::g_normalised`]).
 fn g_normalised(m: &Matrix6x5, w: &Vector6<f64>) -> f64 {
     let mut bound = w.norm();
@@ -511,7 +655,7 @@ fn effective(
 
 #[cfg(test)]
 mod tests {
-    use super::{Pose, det6, exp_so3};
+    use super::{Pose, det6, det6_lanes, exp_so3};
     use crate::setup::Setup;
     use cablespace_model::Robot;
     use cablespace_model::rng::Rng;
@@ -565,7 +709,15 @@ mod tests {
                     &mut [[[0.0; 3]; 6]; crate::setup::MAX_CABLES],
                 );
                 let two = Pose::g_normalised_lanes(&s, &p, &[rots[1], rots[2]], &mut cols2);
+                // The path of a CPU without AVX2 too.
+                let portable = Pose::g_normalised_lanes_portable(
+                    &s,
+                    &p,
+                    &rots,
+                    &mut [[[0.0; 3]; 6]; crate::setup::MAX_CABLES],
+                );
                 for l in 0..3 {
+                    assert!(same(portable[l], three[l]), "{} {p:?}", arr.id);
                     let one = Pose::g_normalised_at(&s, &p, &phis[l]);
                     assert!(
                         same(three[l], one),
@@ -588,6 +740,39 @@ mod tests {
         assert!(nan >= 300 && nan < cases / 10, "{nan} NaN of {cases}");
     }
 
+    /// A random matrix of mixed magnitudes, with repeated entries (pivot ties), zero columns
+    /// and rows, a singular one, infinities and NaNs, by `case`.
+    fn test_matrix(rng: &mut Rng, case: usize) -> Matrix6<f64> {
+        let mut m = Matrix6::from_fn(|_, _| {
+            let x = rng.unit() * 2.0 - 1.0;
+            match case % 5 {
+                0 => x,
+                1 => x * 10f64.powi((rng.below(30) as i32) - 15),
+                2 => (x * 4.0).round() / 4.0,
+                3 => {
+                    if rng.below(3) == 0 {
+                        0.0
+                    } else {
+                        x
+                    }
+                }
+                _ => x * 1e-3,
+            }
+        });
+        match case % 97 {
+            1 => m.set_column(rng.below(6) as usize, &nalgebra::Vector6::zeros()),
+            2 => m.set_row(rng.below(6) as usize, &nalgebra::RowVector6::zeros()),
+            3 => {
+                let c = m.column(0).into_owned();
+                m.set_column(3, &(c * 2.0));
+            }
+            4 => m[(rng.below(6) as usize, rng.below(6) as usize)] = f64::INFINITY,
+            5 => m[(rng.below(6) as usize, rng.below(6) as usize)] = f64::NAN,
+            _ => {}
+        }
+        m
+    }
+
     /// `det6` is nalgebra's LU determinant bit for bit: random matrices of mixed magnitudes,
     /// with repeated entries (pivot ties), zero columns and rows, a singular one, infinities
     /// and NaNs.
@@ -595,33 +780,7 @@ mod tests {
     fn det6_is_nalgebras_determinant_bit_for_bit() {
         let mut rng = Rng::new(17);
         for case in 0..200_000 {
-            let mut m = Matrix6::from_fn(|_, _| {
-                let x = rng.unit() * 2.0 - 1.0;
-                match case % 5 {
-                    0 => x,
-                    1 => x * 10f64.powi((rng.below(30) as i32) - 15),
-                    2 => (x * 4.0).round() / 4.0,
-                    3 => {
-                        if rng.below(3) == 0 {
-                            0.0
-                        } else {
-                            x
-                        }
-                    }
-                    _ => x * 1e-3,
-                }
-            });
-            match case % 97 {
-                1 => m.set_column(rng.below(6) as usize, &nalgebra::Vector6::zeros()),
-                2 => m.set_row(rng.below(6) as usize, &nalgebra::RowVector6::zeros()),
-                3 => {
-                    let c = m.column(0).into_owned();
-                    m.set_column(3, &(c * 2.0));
-                }
-                4 => m[(rng.below(6) as usize, rng.below(6) as usize)] = f64::INFINITY,
-                5 => m[(rng.below(6) as usize, rng.below(6) as usize)] = f64::NAN,
-                _ => {}
-            }
+            let m = test_matrix(&mut rng, case);
             let mut a = [[0.0; 6]; 6];
             for k in 0..6 {
                 for r in 0..6 {
@@ -634,6 +793,56 @@ mod tests {
                 ours.to_bits() == theirs.to_bits() || (ours.is_nan() && theirs.is_nan()),
                 "case {case}: {ours:e} vs {theirs:e}\n{m}"
             );
+        }
+    }
+
+    /// [`det6_lanes`] is [`det6`] on every lane bit for bit (NaNs included), with lanes of
+    /// every kind of matrix side by side.
+    #[test]
+    fn det6_lanes_is_det6_on_every_lane_bit_for_bit() {
+        let mut rng = Rng::new(29);
+        let cols = |m: &Matrix6<f64>| {
+            let mut a = [[0.0; 6]; 6];
+            for k in 0..6 {
+                for r in 0..6 {
+                    a[k][r] = m[(r, k)];
+                }
+            }
+            a
+        };
+        for case in 0..100_000 {
+            let ms = [
+                test_matrix(&mut rng, case),
+                test_matrix(&mut rng, case / 5 + case % 7),
+                test_matrix(&mut rng, case * 3 + 1),
+            ];
+            let mut lanes = [[[0.0; 3]; 6]; 6];
+            for (l, m) in ms.iter().enumerate() {
+                let a = cols(m);
+                for k in 0..6 {
+                    for r in 0..6 {
+                        lanes[k][r][l] = a[k][r];
+                    }
+                }
+            }
+            let mut two = [[[0.0; 2]; 6]; 6];
+            for k in 0..6 {
+                for r in 0..6 {
+                    two[k][r] = [lanes[k][r][2], lanes[k][r][0]];
+                }
+            }
+            let three = det6_lanes(&mut lanes);
+            let two = det6_lanes(&mut two);
+            for (l, m) in ms.iter().enumerate() {
+                let one = det6(&mut cols(m));
+                assert_eq!(
+                    three[l].to_bits(),
+                    one.to_bits(),
+                    "case {case} lane {l}\n{m}"
+                );
+            }
+            assert_eq!(two[0].to_bits(), three[2].to_bits(), "case {case}");
+            assert_eq!(two[1].to_bits(), three[0].to_bits(), "case {case}");
         }
     }
 }

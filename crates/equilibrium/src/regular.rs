@@ -56,6 +56,32 @@ pub fn angle_of_chord(chord: f64) -> f64 {
 /// them balances the plate. `false` proves nothing (n_eff ≠ 5, a cable that may reach zero
 /// length, or ρ(G) ≥ 1).
 pub fn regular_cell(s: &Setup, pose: &Pose, psi_max: f64) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    #[allow(unsafe_code)]
+    if std::is_x86_feature_detected!("avx2") {
+        // SAFETY: this CPU has AVX2 (just checked).
+        return unsafe { regular_cell_avx2(s, pose, psi_max) };
+    }
+    regular_cell_body(s, pose, psi_max)
+}
+
+/// [`regular_cell`] compiled for AVX2 (its products, inverse and bounds on 4-wide
+/// vectors): the same operations in the same order (Rust never fuses or reorders
+/// floating-point arithmetic), so the same verdict bit for bit.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[allow(unsafe_code)]
+unsafe fn regular_cell_avx2(s: &Setup, pose: &Pose, psi_max: f64) -> bool {
+    regular_cell_body(s, pose, psi_max)
+}
+
+/// [`regular_cell`] without the AVX2 path, whatever the CPU (the tests compare both).
+pub fn regular_cell_portable(s: &Setup, pose: &Pose, psi_max: f64) -> bool {
+    regular_cell_body(s, pose, psi_max)
+}
+
+#[inline(always)]
+fn regular_cell_body(s: &Setup, pose: &Pose, psi_max: f64) -> bool {
     if s.n_eff != 5 || !(psi_max >= 0.0) {
         return false;
     }
@@ -497,7 +523,10 @@ mod tests {
                 continue;
             };
             let radius = 0.06 * rng.unit();
-            if regular_cell(&s, &pose, radius) {
+            let held = regular_cell(&s, &pose, radius);
+            // A CPU without AVX2 gives the same verdict.
+            assert_eq!(held, super::regular_cell_portable(&s, &pose, radius));
+            if held {
                 proved += 1;
                 let sign = g(&centre).signum();
                 for _ in 0..50 {
