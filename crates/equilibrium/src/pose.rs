@@ -709,6 +709,12 @@ mod tests {
                     &mut [[[0.0; 3]; 6]; crate::setup::MAX_CABLES],
                 );
                 let two = Pose::g_normalised_lanes(&s, &p, &[rots[1], rots[2]], &mut cols2);
+                let four = Pose::g_normalised_lanes(
+                    &s,
+                    &p,
+                    &[rots[2], rots[0], rots[1], rots[0]],
+                    &mut [[[0.0; 4]; 6]; crate::setup::MAX_CABLES],
+                );
                 // The path of a CPU without AVX2 too.
                 let portable = Pose::g_normalised_lanes_portable(
                     &s,
@@ -735,6 +741,8 @@ mod tests {
                     cases += 1;
                 }
                 assert!(same(two[0], three[1]) && same(two[1], three[2]));
+                assert!(same(four[0], three[2]) && same(four[1], three[0]));
+                assert!(same(four[2], three[1]) && same(four[3], three[0]));
             }
         }
         assert!(nan >= 300 && nan < cases / 10, "{nan} NaN of {cases}");

@@ -103,7 +103,7 @@ pub(crate) trait RayScan {
     }
 }
 
-/// Most samples per ray that are planned ahead and taken two at a time ([`Rays::sample`]);
+/// Most samples per ray that are planned ahead and taken up to four at a time ([`Rays::sample`]);
 /// finer rays take theirs one at a time.
 const MAX_PLAN: usize = 64;
 
@@ -137,13 +137,14 @@ pub(crate) struct Rays<'a> {
     /// The orientations of the current ray's fixed samples, when it is a direction of the
     /// table ([`RayScan::first_of`]).
     row: Option<&'a [Matrix3<f64>]>,
-    /// Whether samples are planned ahead and taken two at a time (the default; off, one at
+    /// Whether samples are planned ahead and taken up to four at a time (the default; off, one at
     /// a time as [`Rays::g`]: the tests' reference).
     pub(crate) paired: bool,
     /// The values of the current ray's samples taken so far ([`Samples::got`]).
     vals: [f64; MAX_PLAN],
-    /// Scratch of [`Pose::g_normalised_lanes`].
+    /// Scratch of [`Pose::g_normalised_lanes`], two and four lanes.
     cols: Lanes<2>,
+    cols4: Lanes<4>,
 }
 
 /// The orientations exp(\[φ\]×) R0 of a scan's fixed samples φ = n·r_max·i/steps (i ≥ 1),
@@ -205,6 +206,7 @@ impl<'a> Rays<'a> {
             paired: true,
             vals: [0.0; MAX_PLAN],
             cols: [[[0.0; 2]; 6]; crate::setup::MAX_CABLES],
+            cols4: [[[0.0; 4]; 6]; crate::setup::MAX_CABLES],
         }
     }
 
@@ -266,8 +268,8 @@ impl<'a> Rays<'a> {
     }
 
     /// g at sample `i` of ray `n` (radius r_max·i/steps), from `got` when taken already.
-    /// Otherwise it is taken together with the next sample of `plan` (the samples the ray
-    /// will take, in order) that is not yet taken, two at a time
+    /// Otherwise it is taken together with the next samples of `plan` (the samples the ray
+    /// will take, in order) not yet taken, up to four at a time
     /// ([`Pose::g_normalised_lanes`], bit for bit [`Rays::g`]).
     fn sample(
         &mut self,
@@ -287,10 +289,34 @@ impl<'a> Rays<'a> {
             Some(row) => row[k - 1],
             None => exp_so3(&(n * (r_max * k as f64 / steps as f64))) * self.s.r0,
         };
-        // The next planned sample not taken yet.
-        let later = s.plan & !s.got & u64::MAX.checked_shl(i as u32 + 1).unwrap_or(0);
-        if later != 0 {
-            let k = later.trailing_zeros() as usize;
+        // The next planned samples not taken yet: up to three.
+        let mut later = s.plan & !s.got & u64::MAX.checked_shl(i as u32 + 1).unwrap_or(0);
+        let mut next = [i; 3];
+        let mut count = 0;
+        while later != 0 && count < 3 {
+            next[count] = later.trailing_zeros() as usize;
+            later &= later - 1;
+            count += 1;
+        }
+        if count >= 2 {
+            // Four lanes (with three samples, the last one twice).
+            let k = [next[0], next[1], if count == 3 { next[2] } else { next[1] }];
+            self.evals += 1 + count as u64;
+            let g = Pose::g_normalised_lanes(
+                self.s,
+                &self.p,
+                &[rot(i), rot(k[0]), rot(k[1]), rot(k[2])],
+                &mut self.cols4,
+            );
+            self.vals[i] = g[0];
+            for (j, &kj) in k.iter().enumerate() {
+                self.vals[kj] = g[j + 1];
+                s.got |= 1 << kj;
+            }
+            s.got |= 1 << i;
+            g[0]
+        } else if count == 1 {
+            let k = next[0];
             self.evals += 2;
             let [a, b] =
                 Pose::g_normalised_lanes(self.s, &self.p, &[rot(i), rot(k)], &mut self.cols);
@@ -366,7 +392,7 @@ impl RayScan for Rays<'_> {
             }
         }
         // The samples the loop below takes when it does not return early, planned ahead so
-        // that they can be taken two at a time (the same values: `Rays::sample`).
+        // that they can be taken up to four at a time (the same values: `Rays::sample`).
         let mut smp = Samples::default();
         let planned = self.paired && steps < MAX_PLAN;
         if planned {
