@@ -113,6 +113,7 @@ fn regular_cell_body(s: &Setup, pose: &Pose, psi_max: f64) -> bool {
 /// G, the entrywise bound on E = I − C A(ψ) over the cell |ψ| ≤ `psi_max` (module docs):
 /// |I − C A_c| + ψ_max·(Σ_i (C D_i)²)^½ + |C|(ψ_max²/2·B + s), with the rounding of the
 /// products covered. `a` = A_c, `d` = [D_0 D_1 D_2], `b` = B (force rows, moment rows).
+#[inline(always)]
 fn enclosure(
     c: &Matrix6<f64>,
     a: &Matrix6<f64>,
@@ -153,6 +154,7 @@ fn enclosure(
 /// An approximate inverse of `a` by Gauss–Jordan elimination with partial pivoting; `None`
 /// when a pivot is zero or the result is not finite. Only its finiteness matters to the
 /// test (any C gives a valid bound), not its accuracy.
+#[inline(always)]
 fn inverse(a: &Matrix6<f64>) -> Option<Matrix6<f64>> {
     let mut m = [[0.0f64; 12]; 6];
     for (r, row) in m.iter_mut().enumerate() {
@@ -196,6 +198,7 @@ fn inverse(a: &Matrix6<f64>) -> Option<Matrix6<f64>> {
 /// Whether ρ(G) < 1 for the non-negative `g`, shown by a positive v with G v < v beyond
 /// rounding (Collatz–Wielandt); v from four steps of the power method from 1. `false` for
 /// non-finite entries.
+#[inline(always)]
 fn contracts(g: &[[f64; 6]; 6]) -> bool {
     let times = |v: &[f64; 6]| -> [f64; 6] {
         std::array::from_fn(|i| {
@@ -220,6 +223,7 @@ fn contracts(g: &[[f64; 6]; 6]) -> bool {
 /// D = [D_0 D_1 D_2] (6 × 18), D_i = ∂A/∂ψ_i at the pose (scaled like A): the anchor
 /// r = R b turns as r′ = e_i × r, the cable vector x = e − r by −r′, u = x/ℓ by
 /// (I − u uᵀ) x′/ℓ, the arm r × u by r′ × u + r × u′; the centre of mass R c by e_i × R c.
+#[inline(always)]
 fn first_order(s: &Setup, pose: &Pose) -> SMatrix<f64, 6, 18> {
     let inv_l = 1.0 / s.length;
     let inv_f = 1.0 / s.force;
@@ -273,6 +277,7 @@ fn first_order(s: &Setup, pose: &Pose) -> SMatrix<f64, 6, 18> {
 /// −|u′|², the rest at most (|x″| + 2|x′|σ)/ℓ), and the arm's
 /// |(r × u)″| ≤ |r″| + 2|r′||u′| + |r||u″|. Each bounds every entry of its part (force rows,
 /// moment rows). `None` when a cable may reach zero length in the cell.
+#[inline(always)]
 fn second_order(s: &Setup, pose: &Pose, psi_max: f64) -> Option<([f64; 6], [f64; 6])> {
     let chord = 2.0 * (psi_max.min(std::f64::consts::PI) / 2.0).sin();
     let inv_l = 1.0 / s.length;
