@@ -260,8 +260,7 @@ impl Pose {
         let mut aa = [[[0.0f64; L]; 6]; 6];
         let mut bound = [0.0f64; L];
         for l in 0..L {
-            // [M | w′] of this lane, columns first ([`effective`], [`det`]).
-            let mut a = [[0.0f64; 6]; 6];
+            // [M | w′] of this lane, columns first ([`effective`], [`det`]), in its lane.
             let m = &rots[l];
             let rc = [
                 m[(0, 0)] * com.x + m[(0, 1)] * com.y + m[(0, 2)] * com.z,
@@ -286,35 +285,32 @@ impl Pose {
                 let (ca, cb) = (&cols[2 * i], &cols[2 * i + 1]);
                 for k in 0..6 {
                     let (x, y) = (ca[k][l], cb[k][l]);
-                    a[i][k] = x + y;
+                    aa[i][k][l] = x + y;
                     w[k] += (x - y) * f;
                 }
             }
             for k in s.n_loops..5 {
                 let c = &cols[2 * s.n_loops + (k - s.n_loops)];
                 for r in 0..6 {
-                    a[k][r] = c[r][l];
+                    aa[k][r][l] = c[r][l];
                 }
             }
-            a[5] = w;
+            for r in 0..6 {
+                aa[5][r][l] = w[r];
+            }
             // The Hadamard bound as [`g_normalised`]: |w′| times the column norms in order.
-            let norm = |c: &[f64; 6]| {
+            let norm = |k: usize| {
                 let mut t = 0.0;
-                for v in c {
-                    t += v * v;
+                for row in &aa[k] {
+                    t += row[l] * row[l];
                 }
                 t.sqrt()
             };
-            let mut b = norm(&a[5]);
-            for col in &a[..5] {
-                b *= norm(col);
+            let mut b = norm(5);
+            for k in 0..5 {
+                b *= norm(k);
             }
             bound[l] = b;
-            for k in 0..6 {
-                for r in 0..6 {
-                    aa[k][r][l] = a[k][r];
-                }
-            }
         }
         // Every lane's determinant at once ([`det6_lanes`], bit for bit [`det6`]); a lane
         // with a bad cable is NaN whatever its matrix holds.
@@ -748,6 +744,17 @@ mod tests {
         assert!(nan >= 300 && nan < cases / 10, "{nan} NaN of {cases}");
     }
 
+    /// The columns of `m`, as [`det6`] takes them.
+    fn columns(m: &Matrix6<f64>) -> [[f64; 6]; 6] {
+        let mut a = [[0.0; 6]; 6];
+        for k in 0..6 {
+            for r in 0..6 {
+                a[k][r] = m[(r, k)];
+            }
+        }
+        a
+    }
+
     /// A random matrix of mixed magnitudes, with repeated entries (pivot ties), zero columns
     /// and rows, a singular one, infinities and NaNs, by `case`.
     fn test_matrix(rng: &mut Rng, case: usize) -> Matrix6<f64> {
@@ -789,13 +796,7 @@ mod tests {
         let mut rng = Rng::new(17);
         for case in 0..200_000 {
             let m = test_matrix(&mut rng, case);
-            let mut a = [[0.0; 6]; 6];
-            for k in 0..6 {
-                for r in 0..6 {
-                    a[k][r] = m[(r, k)];
-                }
-            }
-            let ours = det6(&mut a);
+            let ours = det6(&mut columns(&m));
             let theirs = m.determinant();
             assert!(
                 ours.to_bits() == theirs.to_bits() || (ours.is_nan() && theirs.is_nan()),
@@ -809,15 +810,6 @@ mod tests {
     #[test]
     fn det6_lanes_is_det6_on_every_lane_bit_for_bit() {
         let mut rng = Rng::new(29);
-        let cols = |m: &Matrix6<f64>| {
-            let mut a = [[0.0; 6]; 6];
-            for k in 0..6 {
-                for r in 0..6 {
-                    a[k][r] = m[(r, k)];
-                }
-            }
-            a
-        };
         for case in 0..100_000 {
             let ms = [
                 test_matrix(&mut rng, case),
@@ -826,7 +818,7 @@ mod tests {
             ];
             let mut lanes = [[[0.0; 3]; 6]; 6];
             for (l, m) in ms.iter().enumerate() {
-                let a = cols(m);
+                let a = columns(m);
                 for k in 0..6 {
                     for r in 0..6 {
                         lanes[k][r][l] = a[k][r];
@@ -842,7 +834,7 @@ mod tests {
             let three = det6_lanes(&mut lanes);
             let two = det6_lanes(&mut two);
             for (l, m) in ms.iter().enumerate() {
-                let one = det6(&mut cols(m));
+                let one = det6(&mut columns(m));
                 assert_eq!(
                     three[l].to_bits(),
                     one.to_bits(),

@@ -103,8 +103,8 @@ pub(crate) trait RayScan {
     }
 }
 
-/// Most samples per ray that are planned ahead and taken up to four at a time ([`Rays::sample`]);
-/// finer rays take theirs one at a time.
+/// Most samples per ray that are planned ahead and taken up to four at a time
+/// ([`Rays::sample`]); finer rays take theirs one at a time.
 const MAX_PLAN: usize = 64;
 
 /// The samples of one ray: those planned (bit i: sample i) and those taken (their values
@@ -137,13 +137,13 @@ pub(crate) struct Rays<'a> {
     /// The orientations of the current ray's fixed samples, when it is a direction of the
     /// table ([`RayScan::first_of`]).
     row: Option<&'a [Matrix3<f64>]>,
-    /// Whether samples are planned ahead and taken up to four at a time (the default; off, one at
-    /// a time as [`Rays::g`]: the tests' reference).
+    /// Whether samples are planned ahead and taken up to four at a time (the default; off,
+    /// one at a time as [`Rays::g`]: the tests' reference).
     pub(crate) paired: bool,
     /// The values of the current ray's samples taken so far ([`Samples::got`]).
     vals: [f64; MAX_PLAN],
     /// Scratch of [`Pose::g_normalised_lanes`], two and four lanes.
-    cols: Lanes<2>,
+    cols2: Lanes<2>,
     cols4: Lanes<4>,
 }
 
@@ -205,7 +205,7 @@ impl<'a> Rays<'a> {
             row: None,
             paired: true,
             vals: [0.0; MAX_PLAN],
-            cols: [[[0.0; 2]; 6]; crate::setup::MAX_CABLES],
+            cols2: [[[0.0; 2]; 6]; crate::setup::MAX_CABLES],
             cols4: [[[0.0; 4]; 6]; crate::setup::MAX_CABLES],
         }
     }
@@ -319,7 +319,7 @@ impl<'a> Rays<'a> {
             let k = next[0];
             self.evals += 2;
             let [a, b] =
-                Pose::g_normalised_lanes(self.s, &self.p, &[rot(i), rot(k)], &mut self.cols);
+                Pose::g_normalised_lanes(self.s, &self.p, &[rot(i), rot(k)], &mut self.cols2);
             self.vals[i] = a;
             self.vals[k] = b;
             s.got |= (1 << i) | (1 << k);

@@ -571,9 +571,9 @@ mod tests {
     use cablespace_model::Robot;
     use cablespace_model::rng::Rng;
 
-    /// The scan that takes its fixed samples up to four at a time, with their orientations from a
-    /// table ([`RayRotations`], [`Rays::with_rotations`]), answers exactly as the scan that
-    /// takes them one at a time: the coarse scan (full and restricted to the branch and
+    /// The scan that takes its fixed samples up to four at a time, with their orientations
+    /// from a table ([`RayRotations`], [`Rays::with_rotations`]), answers exactly as the scan
+    /// that takes them one at a time: the coarse scan (full and restricted to the branch and
     /// bound's cubes) and the reference scan, on random arrangements.
     #[test]
     fn the_paired_scan_is_the_one_at_a_time_scan() {
