@@ -5,9 +5,11 @@
 //! - [`feasibility`]: the wrench-feasibility algorithms (clarabel reference, exact Seidel LPs);
 //! - [`equilibrium`]: the plate's least admissible tilt (equilibrium mode), its solvers;
 //! - [`search`]: workspaces, the parallel ranked search, checkpoints, shards;
-//! - [`output`]: atomic CSV/JSON files and Foxglove MCAP scenes.
+//! - [`output`]: atomic CSV/JSON files and Foxglove MCAP scenes;
+//! - [`cpu`]: the instruction-set levels the hot paths are compiled for.
 #![deny(missing_docs)]
 
+pub use cablespace_cpu as cpu;
 pub use cablespace_equilibrium as equilibrium;
 pub use cablespace_feasibility as feasibility;
 pub use cablespace_model as model;

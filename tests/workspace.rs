@@ -144,45 +144,75 @@ fn search_path_with_certificates_across_arrangements_agrees_with_reference() {
     }
 }
 
-/// The AVX2 build of the block walk (chosen at run time on CPUs that have it) and the
-/// portable one give the same evaluations and the same counters, block after block with the
-/// pools carried over.
+/// The block walk and the n = 8 full solve give the same evaluations and the same counters
+/// at every instruction-set level this CPU runs (portable, AVX2, AVX-512: chosen at run time
+/// in a search), in every combination, block after block with the pools carried over.
 #[test]
-fn block_evaluation_is_the_same_with_and_without_avx2() {
-    use cablespace::feasibility::{DEFAULT_ALGORITHM, by_name};
+fn block_evaluation_is_the_same_at_every_instruction_set_level() {
+    use cablespace::cpu::Level;
+    use cablespace::feasibility::{FastSeidel, Feasibility, Variant};
     use cablespace::search::BlockScratch;
     use cablespace::search::search::chunk_len;
     let robot = robot_on_small_grid();
     let chunk = chunk_len(&robot);
     let never = || false;
+    let levels = Level::available();
+    eprintln!("levels compared: {levels:?}");
     for mode in [Mode::Hybrid, Mode::Platform] {
         let eval = Evaluator::new(&robot, mode, &robot.workspace.grid, DEFAULT_TOL);
-        let (mut sa, mut sb) = (BlockScratch::new(&eval), BlockScratch::new(&eval));
-        let (mut aa, mut ab) = (
-            by_name(DEFAULT_ALGORITHM).unwrap(),
-            by_name(DEFAULT_ALGORITHM).unwrap(),
-        );
-        let (mut oa, mut ob) = (Vec::new(), Vec::new());
-        for c in [3u64, 1677, 1678, 40] {
-            let arrs: Vec<_> = (c * chunk..(c + 1) * chunk)
-                .map(|id| robot.arrangement(id).unwrap())
-                .collect();
-            assert!(
-                eval.evaluate_block(&arrs, aa.as_mut(), &mut sa, None, &mut oa, &never)
-                    .unwrap()
-            );
-            assert!(
-                eval.evaluate_block_portable(&arrs, ab.as_mut(), &mut sb, None, &mut ob, &never)
-                    .unwrap()
-            );
-            assert_eq!(oa, ob, "{mode} mode, block {c}");
-            assert_eq!(sa.stats, sb.stats, "{mode} mode, block {c}: counters");
-            assert_eq!(
-                aa.stats(),
-                ab.stats(),
-                "{mode} mode, block {c}: algorithm counters"
-            );
+        let mut runs = Vec::new();
+        for &walk in &levels {
+            for &solve in &levels {
+                let mut sc = BlockScratch::new(&eval);
+                let mut algo = FastSeidel::new(Variant::R2Reuse).with_level(solve);
+                assert_eq!(algo.level(), solve);
+                let mut blocks = Vec::new();
+                for c in [3u64, 1677, 1678, 40] {
+                    let arrs: Vec<_> = (c * chunk..(c + 1) * chunk)
+                        .map(|id| robot.arrangement(id).unwrap())
+                        .collect();
+                    let mut out = Vec::new();
+                    assert!(
+                        eval.evaluate_block_at(
+                            walk, &arrs, &mut algo, &mut sc, None, &mut out, &never
+                        )
+                        .unwrap()
+                    );
+                    blocks.push((out, sc.stats, algo.stats()));
+                }
+                runs.push(((walk, solve), blocks));
+            }
         }
+        let (first, base) = &runs[0];
+        assert_eq!(*first, (Level::Portable, Level::Portable));
+        for (levels, blocks) in &runs[1..] {
+            for (c, (a, b)) in base.iter().zip(blocks).enumerate() {
+                assert_eq!(
+                    a.0, b.0,
+                    "{mode} mode, block {c}, levels {levels:?}: evaluations"
+                );
+                assert_eq!(
+                    a.1, b.1,
+                    "{mode} mode, block {c}, levels {levels:?}: pool counters"
+                );
+                assert_eq!(
+                    a.2, b.2,
+                    "{mode} mode, block {c}, levels {levels:?}: algorithm counters"
+                );
+            }
+        }
+        // The default entry point is the detected level.
+        let mut sc = BlockScratch::new(&eval);
+        let mut algo = FastSeidel::new(Variant::R2Reuse);
+        let arrs: Vec<_> = (3 * chunk..4 * chunk)
+            .map(|id| robot.arrangement(id).unwrap())
+            .collect();
+        let mut out = Vec::new();
+        assert!(
+            eval.evaluate_block(&arrs, &mut algo, &mut sc, None, &mut out, &never)
+                .unwrap()
+        );
+        assert_eq!(out, base[0].0, "{mode} mode: the detected level");
     }
 }
 

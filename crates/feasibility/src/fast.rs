@@ -20,6 +20,7 @@ use crate::problem::{FeasibilityError, MAX_CABLES, Problem, Tensions, Verdict};
 use crate::reference::Reference;
 use crate::seidel::{Lp, MAXD, NONE};
 use crate::validate::{check_problem, check_problem_fast, check_tensions, check_tol};
+use cablespace_cpu::Level;
 use nalgebra::{Vector3, Vector6};
 
 /// Which member of the family.
@@ -68,6 +69,8 @@ pub struct FastSeidel {
     rows8: Rows8,
     /// Free columns and free tensions of the previous feasible point (n = 8 path).
     z_prev: Option<([usize; 2], [f64; 2])>,
+    /// The instruction-set level the n = 8 path runs at ([`FastSeidel::with_level`]).
+    level: Level,
     /// The last [`SLOT_CERTS`] distinct certificates that held at each slot
     /// ([`Feasibility::counts_at`]), most recent first.
     slots: Vec<[Option<Certificate>; SLOT_CERTS]>,
@@ -114,13 +117,60 @@ impl FastSeidel {
             z_prev: None,
             slots: Vec::new(),
             last_cert: None,
+            level: Level::detected(),
         }
+    }
+
+    /// The same algorithm with its n = 8 path run at instruction-set `level` (lowered to
+    /// what this CPU runs): the answers are the same at every level, bit for bit (the
+    /// tests compare them). [`FastSeidel::new`] takes [`Level::detected`].
+    pub fn with_level(mut self, level: Level) -> Self {
+        self.level = level.clamp();
+        self
+    }
+
+    /// The instruction-set level of the n = 8 path.
+    pub fn level(&self) -> Level {
+        self.level
     }
 
     /// The specialised `n = 8` relaxed test ([`crate::fast8`]), with or without reuse.
     /// Anything it cannot decide exactly (rank < 6, ill-conditioned, failed verification)
-    /// goes to [`FastSeidel::counts_full`].
+    /// goes to [`FastSeidel::counts_full`]. Compiled for AVX-512 too, run at `self.level`.
     fn counts8(
+        &mut self,
+        p: &Problem,
+        tol: f64,
+        reuse: bool,
+        slot: Option<usize>,
+    ) -> Result<bool, FeasibilityError> {
+        #[cfg(target_arch = "x86_64")]
+        #[allow(unsafe_code)]
+        if self.level == Level::Avx512 {
+            // SAFETY: `level` is clamped to what this CPU runs (`with_level`).
+            return unsafe { self.counts8_avx512(p, tol, reuse, slot) };
+        }
+        self.counts8_body(p, tol, reuse, slot)
+    }
+
+    /// [`FastSeidel::counts8`] compiled for AVX-512 (the elimination's and the 2-D LP's
+    /// arithmetic on wider vectors): the same operations in the same order, so the same
+    /// answers and certificates bit for bit.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f,avx512vl,avx512dq,avx512bw,avx512cd,avx2")]
+    #[allow(unsafe_code)]
+    unsafe fn counts8_avx512(
+        &mut self,
+        p: &Problem,
+        tol: f64,
+        reuse: bool,
+        slot: Option<usize>,
+    ) -> Result<bool, FeasibilityError> {
+        self.counts8_body(p, tol, reuse, slot)
+    }
+
+    #[inline(always)]
+    fn counts8_body(
         &mut self,
         p: &Problem,
         tol: f64,

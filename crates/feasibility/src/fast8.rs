@@ -70,7 +70,7 @@ impl Elim8 {
 
 /// Gauss–Jordan on `[W_TP | w]` (8 + 1 columns) with the basis 0..5 in order and row
 /// pivoting. `false` when a pivot is below `PIV_TOL · max|W_TP|` (or W is zero / NaN).
-#[inline]
+#[inline(always)]
 pub(crate) fn eliminate_static(p: &Problem, e: &mut Elim8) -> bool {
     let d = p.w_tp.as_slice();
     let mut c = [[0.0f64; 6]; N8 + 1];
@@ -188,22 +188,24 @@ fn norm_factor(a0: f64, a1: f64) -> f64 {
 }
 
 /// Fill `rows` for `p` relaxed by `tol` from the elimination `e`.
-#[inline]
+#[inline(always)]
 pub(crate) fn build_rows(p: &Problem, e: &Elim8, tol: f64, rows: &mut Rows8) {
     let lo = p.t_min - tol;
     let hi = p.t_max + tol;
+    let band = p.band.is_some();
     for k in 0..6 {
         let [y0, y1] = e.y[k];
         let x = e.x[k];
         let f = norm_factor(y0, y1);
         // A zero row keeps its constant check: 0 ≤ b (factor 1 on b).
         let fb = if f > 0.0 { f } else { 1.0 };
-        rows.a[2 * k] = [-y0 * f, -y1 * f];
-        rows.b[2 * k] = (hi - x) * fb;
-        rows.f[2 * k] = fb;
-        rows.a[2 * k + 1] = [y0 * f, y1 * f];
-        rows.b[2 * k + 1] = (x - lo) * fb;
-        rows.f[2 * k + 1] = fb;
+        let (up, low) = (rows_upper(k, band), k);
+        rows.a[up] = [-y0 * f, -y1 * f];
+        rows.b[up] = (hi - x) * fb;
+        rows.f[up] = fb;
+        rows.a[low] = [y0 * f, y1 * f];
+        rows.b[low] = (x - lo) * fb;
+        rows.f[low] = fb;
     }
     rows.m = 12;
     if let Some(b) = &p.band {
@@ -222,7 +224,7 @@ pub(crate) fn build_rows(p: &Problem, e: &Elim8, tol: f64, rows: &mut Rows8) {
             }
             let f = norm_factor(g0, g1);
             let fb = if f > 0.0 { f } else { 1.0 };
-            let r = 12 + 2 * k;
+            let r = 6 + 2 * k;
             rows.a[r] = [g0 * f, g1 * f];
             rows.b[r] = (mu - b.offset[k] - c) * fb;
             rows.f[r] = fb;
@@ -232,6 +234,15 @@ pub(crate) fn build_rows(p: &Problem, e: &Elim8, tol: f64, rows: &mut Rows8) {
         }
         rows.m = 18;
     }
+}
+
+/// The row of the upper bound of basic cable `k` in [`Rows8`]. The rows are the lower
+/// bounds of the basic cables (0..6), then the band's (6..12: plus and minus for each
+/// component), then the upper bounds (12..18; 6..12 without a band): the LP meets first the
+/// rows that contradict most often (the lower bounds and the band).
+#[inline(always)]
+fn rows_upper(k: usize, band: bool) -> usize {
+    if band { 12 + k } else { 6 + k }
 }
 
 /// The half-planes `a · z ≤ b` of a 2-D LP ([`seidel2_ids`]).
@@ -300,7 +311,7 @@ pub(crate) enum Lp2 {
 /// The one 2-D LP of the crate: the n = 8 kernel calls it on [`Rows8`], the general path
 /// (`fast.rs`) on a slice of `[a0, a1, b]` rows. Its ids name rows only below 32 (the box
 /// ids follow); the general path, which may have more rows, ignores them.
-#[inline]
+#[inline(always)]
 pub(crate) fn seidel2_ids<H: HalfPlanes + ?Sized>(
     rows: &H,
     lo: f64,
@@ -327,40 +338,16 @@ pub(crate) fn seidel2_ids<H: HalfPlanes + ?Sized>(
         // z_k = c0 + q z_o on the line.
         let c0 = b / ak;
         let q = -ai[o] / ak;
-        let (mut l, mut h) = (lo, hi);
-        let (mut lid, mut hid) = (BOX_LO + o as u8, BOX_HI + o as u8);
-        // a · z_o ≤ bb from half-plane `id`; Err(id) for a constant contradiction.
-        let mut bound = |a: f64, bb: f64, id: u8| -> Result<(), u8> {
-            if a > 1e-12 {
-                let u = bb / a;
-                if u < h {
-                    h = u;
-                    hid = id;
-                }
-            } else if a < -1e-12 {
-                let u = bb / a;
-                if u > l {
-                    l = u;
-                    lid = id;
-                }
-            } else if bb < -eps {
-                return Err(id);
-            }
-            Ok(())
+        let mut iv = Interval {
+            l: lo,
+            h: hi,
+            lid: BOX_LO + o as u8,
+            hid: BOX_HI + o as u8,
         };
-        // lo ≤ c0 + q z_o ≤ hi (the box of z_k).
-        let r = bound(q, hi - c0, BOX_HI + k as u8)
-            .and_then(|_| bound(-q, c0 - lo, BOX_LO + k as u8))
-            .and_then(|_| {
-                for j in 0..i {
-                    let rj = rows.normal(j);
-                    bound(rj[o] + rj[k] * q, rows.rhs(j) - rj[k] * c0, j as u8)?;
-                }
-                Ok(())
-            });
-        if let Err(id) = r {
+        if let Err(id) = iv.on_line(rows, i, [k, o], [c0, q], [lo, hi], eps) {
             return Lp2::Infeasible([i as u8, id, NO_ID]);
         }
+        let Interval { l, h, lid, hid } = iv;
         if l > h + eps {
             return Lp2::Infeasible([i as u8, lid, hid]);
         }
@@ -369,6 +356,60 @@ pub(crate) fn seidel2_ids<H: HalfPlanes + ?Sized>(
         z[k] = c0 + q * zo;
     }
     Lp2::Feasible(z, !moved)
+}
+
+/// The interval `[l, h]` of `z_o` on the line of a violated half-plane in [`seidel2_ids`],
+/// with the ids of the half-planes that bound it.
+struct Interval {
+    l: f64,
+    h: f64,
+    lid: u8,
+    hid: u8,
+}
+
+impl Interval {
+    /// Narrows the interval by `a · z_o ≤ bb` from half-plane `id`; `Err(id)` for a
+    /// constant contradiction.
+    #[inline(always)]
+    fn bound(&mut self, a: f64, bb: f64, id: u8, eps: f64) -> Result<(), u8> {
+        if a > 1e-12 {
+            let u = bb / a;
+            if u < self.h {
+                self.h = u;
+                self.hid = id;
+            }
+        } else if a < -1e-12 {
+            let u = bb / a;
+            if u > self.l {
+                self.l = u;
+                self.lid = id;
+            }
+        } else if bb < -eps {
+            return Err(id);
+        }
+        Ok(())
+    }
+
+    /// Narrows the interval by the box of `z_k = c0 + q z_o` (`lo ≤ z_k ≤ hi`) and by the
+    /// half-planes before `i` on that line.
+    #[inline(always)]
+    fn on_line<H: HalfPlanes + ?Sized>(
+        &mut self,
+        rows: &H,
+        i: usize,
+        [k, o]: [usize; 2],
+        [c0, q]: [f64; 2],
+        [lo, hi]: [f64; 2],
+        eps: f64,
+    ) -> Result<(), u8> {
+        self.bound(q, hi - c0, BOX_HI + k as u8, eps)?;
+        self.bound(-q, c0 - lo, BOX_LO + k as u8, eps)?;
+        for j in 0..i {
+            let rj = rows.normal(j);
+            self.bound(rj[o] + rj[k] * q, rows.rhs(j) - rj[k] * c0, j as u8, eps)?;
+        }
+        Ok(())
+    }
 }
 
 /// The normal and right-hand side of half-plane `id` (box ids included).
@@ -448,22 +489,20 @@ pub(crate) fn certificate8(
         match id {
             BOX_HI | 33 => beta[e.free[(id - BOX_HI) as usize]] += al,
             BOX_LO | 35 => beta[e.free[(id - BOX_LO) as usize]] -= al,
-            i if i < 12 => {
-                let mu = al * rows.f[i as usize];
-                let col = e.basic[(i / 2) as usize];
-                if i % 2 == 0 {
-                    beta[col] += mu;
-                } else {
-                    beta[col] -= mu;
-                }
-            }
             i => {
-                let mu = al * rows.f[i as usize];
-                let k = ((i - 12) / 2) as usize;
-                if i % 2 == 0 {
-                    gamma[k] += mu;
+                let (i, band) = (i as usize, rows.m == 18);
+                let mu = al * rows.f[i];
+                if i < 6 {
+                    beta[e.basic[i]] -= mu;
+                } else if band && i < 12 {
+                    let k = (i - 6) / 2;
+                    if i % 2 == 0 {
+                        gamma[k] += mu;
+                    } else {
+                        gamma[k] -= mu;
+                    }
                 } else {
-                    gamma[k] -= mu;
+                    beta[e.basic[i - if band { 12 } else { 6 }]] += mu;
                 }
             }
         }
@@ -607,7 +646,7 @@ pub(crate) struct CertPrefilter {
 }
 
 impl CertPrefilter {
-    #[inline]
+    #[inline(always)]
     pub(crate) fn new(p: &Problem, tol: f64) -> Self {
         let d = p.w_tp.as_slice();
         let mut rs = [0.0f64; 6];
@@ -668,7 +707,7 @@ impl CertPrefilter {
 
 /// Whether the tensions of `z` satisfy `p` relaxed by `tol` (+ `slack`): bounds, band and
 /// the equality residual (relative 1e-9, as `check_tensions`).
-#[inline]
+#[inline(always)]
 pub(crate) fn verify8(p: &Problem, e: &Elim8, z: [f64; 2], tol: f64, slack: f64) -> bool {
     let lo = p.t_min - tol - slack;
     let hi = p.t_max + tol + slack;

@@ -20,6 +20,7 @@
 //! the thread that ran the block before: N_S is the same as one arrangement at a time.
 
 use crate::eval::{Evaluation, Evaluator};
+use cablespace_cpu::Level;
 use cablespace_feasibility::{Certificate, Feasibility, FeasibilityError, SplitCert};
 use cablespace_model::Arrangement;
 use nalgebra::{Vector3, Vector6};
@@ -305,6 +306,73 @@ impl BlockScratch {
     }
 }
 
+/// How the walk finds the pool entry that decides a node.
+trait Decide {
+    /// The first lane with `s + m − l < 0`.
+    fn decides(s: &Lanes, m: &Lanes, l: &Lanes) -> Option<usize>;
+    /// The first lane with `s − l < 0`.
+    fn decides_leaf(s: &Lanes, l: &Lanes) -> Option<usize>;
+}
+
+/// [`BlockScratch::decides`] as written: the portable and AVX2 copies.
+struct Scalar;
+
+impl Decide for Scalar {
+    #[inline(always)]
+    fn decides(s: &Lanes, m: &Lanes, l: &Lanes) -> Option<usize> {
+        BlockScratch::decides(s, m, l)
+    }
+    #[inline(always)]
+    fn decides_leaf(s: &Lanes, l: &Lanes) -> Option<usize> {
+        BlockScratch::decides_leaf(s, l)
+    }
+}
+
+/// The same lanes from AVX-512 mask registers: the 16 comparisons as one bit mask, the
+/// first lane its lowest set bit (no branch per lane). The same values (`(s + m) − l`,
+/// an ordered `<`: a NaN lane is never below zero), hence the same lane.
+#[cfg(target_arch = "x86_64")]
+struct Masked;
+
+#[cfg(target_arch = "x86_64")]
+#[allow(unsafe_code)]
+impl Decide for Masked {
+    #[inline(always)]
+    fn decides(s: &Lanes, m: &Lanes, l: &Lanes) -> Option<usize> {
+        use std::arch::x86_64::*;
+        // SAFETY: only called from the AVX-512 copy of the walk (the CPU has AVX-512F);
+        // the unaligned loads read lanes 0..8 and 8..16 of 16-lane arrays.
+        unsafe {
+            let z = _mm512_setzero_pd();
+            let mut mask = 0u32;
+            for h in 0..2 {
+                let sv = _mm512_loadu_pd(s.as_ptr().add(8 * h));
+                let mv = _mm512_loadu_pd(m.as_ptr().add(8 * h));
+                let lv = _mm512_loadu_pd(l.as_ptr().add(8 * h));
+                let x = _mm512_sub_pd(_mm512_add_pd(sv, mv), lv);
+                mask |= (_mm512_cmp_pd_mask::<_CMP_LT_OQ>(x, z) as u32) << (8 * h);
+            }
+            (mask != 0).then(|| mask.trailing_zeros() as usize)
+        }
+    }
+    #[inline(always)]
+    fn decides_leaf(s: &Lanes, l: &Lanes) -> Option<usize> {
+        use std::arch::x86_64::*;
+        // SAFETY: as in `decides`.
+        unsafe {
+            let z = _mm512_setzero_pd();
+            let mut mask = 0u32;
+            for h in 0..2 {
+                let sv = _mm512_loadu_pd(s.as_ptr().add(8 * h));
+                let lv = _mm512_loadu_pd(l.as_ptr().add(8 * h));
+                let x = _mm512_sub_pd(sv, lv);
+                mask |= (_mm512_cmp_pd_mask::<_CMP_LT_OQ>(x, z) as u32) << (8 * h);
+            }
+            (mask != 0).then(|| mask.trailing_zeros() as usize)
+        }
+    }
+}
+
 /// The first lane `k` with `v(k)` below zero, if any: first the smallest value over the
 /// lanes, in four independent running minima (minpd; a NaN lane is never below zero), then
 /// the lane (`v` is evaluated again: cheaper than keeping the values).
@@ -330,7 +398,7 @@ impl Evaluator {
     /// one by one. With `threshold`, arrangements that can
     /// no longer reach it are pruned (sound for an exact top K). `cancel` is polled once per
     /// grid point: `Ok(false)` when it stopped the block (then `out` is incomplete), `Ok(true)`
-    /// when the block is complete.
+    /// when the block is complete. Runs at the CPU's [`Level::detected`].
     #[allow(clippy::too_many_arguments)]
     pub fn evaluate_block(
         &self,
@@ -341,18 +409,48 @@ impl Evaluator {
         out: &mut Vec<Evaluation>,
         cancel: &dyn Fn() -> bool,
     ) -> Result<bool, BlockError> {
-        #[cfg(target_arch = "x86_64")]
-        #[allow(unsafe_code)]
-        if std::is_x86_feature_detected!("avx2") {
-            // SAFETY: this CPU has AVX2 (just checked).
-            return unsafe { self.evaluate_block_avx2(arrs, algo, sc, threshold, out, cancel) };
-        }
-        self.evaluate_block_body(arrs, algo, sc, threshold, out, cancel)
+        self.evaluate_block_at(Level::detected(), arrs, algo, sc, threshold, out, cancel)
     }
 
-    /// [`Evaluator::evaluate_block`] compiled for AVX2: the walk and the tabulation (inlined
-    /// here) on 4-wide vectors. The same operations in the same order (Rust never fuses or
-    /// reorders floating-point arithmetic), so the same results bit for bit.
+    /// [`Evaluator::evaluate_block`] with the walk and the tabulation compiled for `level`
+    /// (lowered to what this CPU runs): the AVX2 copy on 4-wide vectors, the AVX-512 one on
+    /// 8-wide vectors with the pool's lanes compared into a mask register ([`Masked`]).
+    /// The same operations in the same order (Rust never fuses or reorders floating-point
+    /// arithmetic), so the same results and counters bit for bit at every level (the tests
+    /// compare them).
+    #[allow(clippy::too_many_arguments)]
+    pub fn evaluate_block_at(
+        &self,
+        level: Level,
+        arrs: &[Arrangement],
+        algo: &mut dyn Feasibility,
+        sc: &mut BlockScratch,
+        threshold: Option<&AtomicU32>,
+        out: &mut Vec<Evaluation>,
+        cancel: &dyn Fn() -> bool,
+    ) -> Result<bool, BlockError> {
+        #[cfg(target_arch = "x86_64")]
+        #[allow(unsafe_code)]
+        match level.clamp() {
+            // SAFETY: `clamp` keeps only a level this CPU runs.
+            Level::Avx512 => unsafe {
+                self.evaluate_block_avx512(arrs, algo, sc, threshold, out, cancel)
+            },
+            // SAFETY: as above.
+            Level::Avx2 => unsafe {
+                self.evaluate_block_avx2(arrs, algo, sc, threshold, out, cancel)
+            },
+            Level::Portable => {
+                self.evaluate_block_body::<Scalar>(arrs, algo, sc, threshold, out, cancel)
+            }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            let _ = level;
+            self.evaluate_block_body::<Scalar>(arrs, algo, sc, threshold, out, cancel)
+        }
+    }
+
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     #[allow(clippy::too_many_arguments, unsafe_code)]
@@ -365,13 +463,13 @@ impl Evaluator {
         out: &mut Vec<Evaluation>,
         cancel: &dyn Fn() -> bool,
     ) -> Result<bool, BlockError> {
-        self.evaluate_block_body(arrs, algo, sc, threshold, out, cancel)
+        self.evaluate_block_body::<Scalar>(arrs, algo, sc, threshold, out, cancel)
     }
 
-    /// [`Evaluator::evaluate_block`] without the AVX2 path, whatever the CPU: what a CPU
-    /// without AVX2 runs (the tests compare both).
-    #[allow(clippy::too_many_arguments)]
-    pub fn evaluate_block_portable(
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f,avx512vl,avx512dq,avx512bw,avx512cd,avx2")]
+    #[allow(clippy::too_many_arguments, unsafe_code)]
+    unsafe fn evaluate_block_avx512(
         &self,
         arrs: &[Arrangement],
         algo: &mut dyn Feasibility,
@@ -380,12 +478,12 @@ impl Evaluator {
         out: &mut Vec<Evaluation>,
         cancel: &dyn Fn() -> bool,
     ) -> Result<bool, BlockError> {
-        self.evaluate_block_body(arrs, algo, sc, threshold, out, cancel)
+        self.evaluate_block_body::<Masked>(arrs, algo, sc, threshold, out, cancel)
     }
 
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    fn evaluate_block_body(
+    fn evaluate_block_body<K: Decide>(
         &self,
         arrs: &[Arrangement],
         algo: &mut dyn Feasibility,
@@ -518,7 +616,7 @@ impl Evaluator {
                 let mut decided_at = None;
                 if pool
                     && i == 0
-                    && let Some(k) = BlockScratch::decides(&sc.s[0], &sc.m[mb], &sc.l[p])
+                    && let Some(k) = K::decides(&sc.s[0], &sc.m[mb], &sc.l[p])
                 {
                     sc.stamp[p * POOL + k] = sc.clock;
                     decided_at = Some(0);
@@ -540,9 +638,9 @@ impl Evaluator {
                         }
                         sc.s[d] = s;
                         let hit = if d == nc {
-                            BlockScratch::decides_leaf(&s, &sc.l[p])
+                            K::decides_leaf(&s, &sc.l[p])
                         } else if d <= shared {
-                            BlockScratch::decides(&s, &sc.m[mb + d], &sc.l[p])
+                            K::decides(&s, &sc.m[mb + d], &sc.l[p])
                         } else {
                             None
                         };
@@ -645,6 +743,77 @@ pub(crate) fn serpentine(divisions: [u32; 3], np: usize, step: usize) -> usize {
 #[cfg(test)]
 mod tests {
     use super::walk_order;
+
+    /// The AVX-512 lane search finds the same pool entry as the scalar one, on lanes with
+    /// ties, signed zeros, infinities, NaNs and values a rounding away from the bound.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn the_masked_lane_search_is_the_scalar_one() {
+        use super::{Decide, Lanes, Masked, POOL, Scalar};
+        use cablespace_cpu::Level;
+        if Level::detected() < Level::Avx512 {
+            eprintln!("no AVX-512 on this CPU: nothing to compare");
+            return;
+        }
+        let specials = [
+            0.0,
+            -0.0,
+            1.0,
+            -1.0,
+            f64::MIN_POSITIVE,
+            -f64::MIN_POSITIVE,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+            1.0 + f64::EPSILON,
+            1.0 - f64::EPSILON / 2.0,
+            1e300,
+            -1e300,
+        ];
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        let draw = |next: &mut dyn FnMut() -> u64| -> Lanes {
+            std::array::from_fn(|_| {
+                let r = next();
+                if r.is_multiple_of(3) {
+                    specials[(r >> 8) as usize % specials.len()]
+                } else {
+                    ((r >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 4.0
+                }
+            })
+        };
+        let (mut hits, mut misses) = (0, 0);
+        for _ in 0..200_000 {
+            let (s, m, mut l) = (draw(&mut next), draw(&mut next), draw(&mut next));
+            for k in 0..POOL {
+                // Most lanes at or just below their sum (`s + m − l` zero or a rounding
+                // above it, so that many nodes are not decided), a few left random.
+                match next() % 24 {
+                    0 => {}
+                    1..8 => l[k] = s[k] + m[k],
+                    _ => l[k] = (s[k] + m[k]) * (1.0 - f64::EPSILON) - f64::MIN_POSITIVE,
+                }
+            }
+            let a = Scalar::decides(&s, &m, &l);
+            assert_eq!(Masked::decides(&s, &m, &l), a, "{s:?} {m:?} {l:?}");
+            assert_eq!(Masked::decides_leaf(&s, &l), Scalar::decides_leaf(&s, &l));
+            if a.is_some() {
+                hits += 1;
+            } else {
+                misses += 1;
+            }
+        }
+        assert!(hits > 1000 && misses > 1000, "{hits} hits, {misses} misses");
+        // All lanes NaN or non-negative: no lane decides.
+        let none: Lanes = std::array::from_fn(|k| if k % 2 == 0 { f64::NAN } else { 0.0 });
+        assert_eq!(Masked::decides_leaf(&none, &[0.0; POOL]), None);
+        assert_eq!(Scalar::decides_leaf(&none, &[0.0; POOL]), None);
+    }
 
     /// The serpentine order visits every point once, each next to the one before.
     #[test]
