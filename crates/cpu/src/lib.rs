@@ -31,6 +31,11 @@ pub enum Level {
 /// `#[target_feature(enable = …)]` (a literal there; this is for the docs and the tests).
 pub const AVX512_FEATURES: &str = "avx512f,avx512vl,avx512dq,avx512bw,avx512cd,avx2";
 
+/// The environment variable that caps the level (`CABLESPACE_CPU=avx2` runs the AVX2 copies
+/// on an AVX-512 CPU; for measurements and for reproducing a run of another machine's
+/// level: the results are the same at every level). Read once, at the first detection.
+pub const CAP_VAR: &str = "CABLESPACE_CPU";
+
 /// 0: not detected yet; otherwise 1 + the level.
 static DETECTED: AtomicU8 = AtomicU8::new(0);
 
@@ -53,7 +58,26 @@ impl Level {
         }
     }
 
+    /// What the CPU has, capped by the environment variable [`CAP_VAR`] when it names a
+    /// level (`portable`, `avx2`, `avx512`; anything else is ignored).
     fn detect() -> Level {
+        let cpu = Level::of_cpu();
+        match std::env::var(CAP_VAR)
+            .ok()
+            .as_deref()
+            .and_then(Level::parse)
+        {
+            Some(cap) => cap.min(cpu),
+            None => cpu,
+        }
+    }
+
+    /// The level named `name` (`portable`, `avx2`, `avx512`).
+    pub fn parse(name: &str) -> Option<Level> {
+        Level::ALL.into_iter().find(|l| l.name() == name.trim())
+    }
+
+    fn of_cpu() -> Level {
         #[cfg(target_arch = "x86_64")]
         {
             use std::arch::is_x86_feature_detected as has;
@@ -121,5 +145,9 @@ mod tests {
         }
         assert!(Level::Portable < Level::Avx2 && Level::Avx2 < Level::Avx512);
         assert_eq!(Level::Avx512.to_string(), "avx512");
+        for l in Level::ALL {
+            assert_eq!(Level::parse(l.name()), Some(l));
+        }
+        assert_eq!(Level::parse("sse9"), None);
     }
 }

@@ -171,7 +171,7 @@ impl Pose {
     ) -> [f64; L] {
         #[cfg(target_arch = "x86_64")]
         #[allow(unsafe_code)]
-        if std::is_x86_feature_detected!("avx2") {
+        if cablespace_cpu::Level::detected() >= cablespace_cpu::Level::Avx2 {
             // SAFETY: this CPU has AVX2 (just checked).
             return unsafe { Pose::g_normalised_lanes_avx2(s, p, rots, cols) };
         }

@@ -58,7 +58,7 @@ pub fn angle_of_chord(chord: f64) -> f64 {
 pub fn regular_cell(s: &Setup, pose: &Pose, psi_max: f64) -> bool {
     #[cfg(target_arch = "x86_64")]
     #[allow(unsafe_code)]
-    if std::is_x86_feature_detected!("avx2") {
+    if cablespace_cpu::Level::detected() >= cablespace_cpu::Level::Avx2 {
         // SAFETY: this CPU has AVX2 (just checked).
         return unsafe { regular_cell_avx2(s, pose, psi_max) };
     }
