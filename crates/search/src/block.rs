@@ -621,6 +621,10 @@ impl Evaluator {
                     sc.stamp[p * POOL + k] = sc.clock;
                     decided_at = Some(0);
                 }
+                // The prefix sums of the current level, carried in registers: a level is
+                // stored only where a later arrangement starts from it (depth ≤ `shared`:
+                // the deeper ones hold this arrangement alone and are never read again).
+                let mut s = sc.s[d];
                 while decided_at.is_none() && d < nc {
                     let e = exits[d];
                     if any_zero && sc.cols[d * ne + e].is_none() {
@@ -630,13 +634,13 @@ impl Evaluator {
                     }
                     d += 1;
                     if pool {
-                        let t = sc.t[tb + (d - 1) * ne + e];
-                        let prev = sc.s[d - 1];
-                        let mut s = [0.0; POOL];
+                        let t = &sc.t[tb + (d - 1) * ne + e];
                         for k in 0..POOL {
-                            s[k] = prev[k] + t[k];
+                            s[k] += t[k];
                         }
-                        sc.s[d] = s;
+                        if d <= shared {
+                            sc.s[d] = s;
+                        }
                         let hit = if d == nc {
                             K::decides_leaf(&s, &sc.l[p])
                         } else if d <= shared {
