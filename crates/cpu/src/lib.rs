@@ -22,14 +22,11 @@ pub enum Level {
     Portable,
     /// AVX2 (4-wide `f64` vectors).
     Avx2,
-    /// AVX-512 F, VL, DQ, BW and CD with AVX2 (8-wide vectors and mask registers): what
-    /// [`AVX512_FEATURES`] enables.
+    /// AVX-512 F, VL, DQ, BW and CD with AVX2 (8-wide vectors and mask registers): the
+    /// copies enable `avx512f,avx512vl,avx512dq,avx512bw,avx512cd,avx2`, what
+    /// [`Level::detected`] checks.
     Avx512,
 }
-
-/// The target features of the [`Level::Avx512`] copies, as written in their
-/// `#[target_feature(enable = …)]` (a literal there; this is for the docs and the tests).
-pub const AVX512_FEATURES: &str = "avx512f,avx512vl,avx512dq,avx512bw,avx512cd,avx2";
 
 /// The environment variable that caps the level (`CABLESPACE_CPU=avx2` runs the AVX2 copies
 /// on an AVX-512 CPU; for measurements and for reproducing a run of another machine's

@@ -199,7 +199,7 @@ pub(crate) fn build_rows(p: &Problem, e: &Elim8, tol: f64, rows: &mut Rows8) {
         let f = norm_factor(y0, y1);
         // A zero row keeps its constant check: 0 ≤ b (factor 1 on b).
         let fb = if f > 0.0 { f } else { 1.0 };
-        let (up, low) = (rows_upper(k, band), k);
+        let (up, low) = (upper_row0(band) + k, k);
         rows.a[up] = [-y0 * f, -y1 * f];
         rows.b[up] = (hi - x) * fb;
         rows.f[up] = fb;
@@ -224,7 +224,7 @@ pub(crate) fn build_rows(p: &Problem, e: &Elim8, tol: f64, rows: &mut Rows8) {
             }
             let f = norm_factor(g0, g1);
             let fb = if f > 0.0 { f } else { 1.0 };
-            let r = 6 + 2 * k;
+            let r = BAND_ROW + 2 * k;
             rows.a[r] = [g0 * f, g1 * f];
             rows.b[r] = (mu - b.offset[k] - c) * fb;
             rows.f[r] = fb;
@@ -236,13 +236,17 @@ pub(crate) fn build_rows(p: &Problem, e: &Elim8, tol: f64, rows: &mut Rows8) {
     }
 }
 
-/// The row of the upper bound of basic cable `k` in [`Rows8`]. The rows are the lower
-/// bounds of the basic cables (0..6), then the band's (6..12: plus and minus for each
-/// component), then the upper bounds (12..18; 6..12 without a band): the LP meets first the
-/// rows that contradict most often (the lower bounds and the band).
+/// The first band row of [`Rows8`]. The rows are the lower bounds of the basic cables
+/// (0..6), then the band's (6..12: plus and minus for each component), then the upper
+/// bounds (from [`upper_row0`]): the LP meets first the rows that contradict most often
+/// (the lower bounds and the band).
+const BAND_ROW: usize = 6;
+
+/// The row of basic cable 0's upper bound in [`Rows8`]: after the band's rows, or right
+/// after the lower bounds without a band.
 #[inline(always)]
-fn rows_upper(k: usize, band: bool) -> usize {
-    if band { 12 + k } else { 6 + k }
+fn upper_row0(band: bool) -> usize {
+    if band { BAND_ROW + 6 } else { BAND_ROW }
 }
 
 /// The half-planes `a · z ≤ b` of a 2-D LP ([`seidel2_ids`]).
@@ -490,19 +494,19 @@ pub(crate) fn certificate8(
             BOX_HI | 33 => beta[e.free[(id - BOX_HI) as usize]] += al,
             BOX_LO | 35 => beta[e.free[(id - BOX_LO) as usize]] -= al,
             i => {
-                let (i, band) = (i as usize, rows.m == 18);
+                let (i, up) = (i as usize, upper_row0(p.band.is_some()));
                 let mu = al * rows.f[i];
-                if i < 6 {
+                if i < BAND_ROW {
                     beta[e.basic[i]] -= mu;
-                } else if band && i < 12 {
-                    let k = (i - 6) / 2;
-                    if i % 2 == 0 {
+                } else if i < up {
+                    let (k, plus) = ((i - BAND_ROW) / 2, (i - BAND_ROW).is_multiple_of(2));
+                    if plus {
                         gamma[k] += mu;
                     } else {
                         gamma[k] -= mu;
                     }
                 } else {
-                    beta[e.basic[i - if band { 12 } else { 6 }]] += mu;
+                    beta[e.basic[i - up]] += mu;
                 }
             }
         }

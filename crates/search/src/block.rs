@@ -290,23 +290,11 @@ impl BlockScratch {
             self.s[d + 1][k] = self.s[d][k] + self.t[tb + d * self.ne + e][k];
         }
     }
-
-    /// The first pool entry of point `p` that decides the node with prefix sums `s` and
-    /// suffix bounds `m`, if any: the first lane with `s + m − l < 0` (⇔ `s + m < l`).
-    #[inline(always)]
-    fn decides(s: &Lanes, m: &Lanes, l: &Lanes) -> Option<usize> {
-        first_negative(|k| s[k] + m[k] - l[k])
-    }
-
-    /// [`BlockScratch::decides`] at a leaf, whose suffix bounds are zero (`s + 0 − l` is
-    /// `s − l`).
-    #[inline(always)]
-    fn decides_leaf(s: &Lanes, l: &Lanes) -> Option<usize> {
-        first_negative(|k| s[k] - l[k])
-    }
 }
 
-/// How the walk finds the pool entry that decides a node.
+/// How the walk finds the pool entry that decides a node: the first lane `k` with
+/// `s + m − l < 0` (⇔ `s + m < l`: prefix sums `s`, suffix bounds `m`, bounds `l` of the
+/// point's pool), or at a leaf, whose suffix bounds are zero, with `s − l < 0`.
 trait Decide {
     /// The first lane with `s + m − l < 0`.
     fn decides(s: &Lanes, m: &Lanes, l: &Lanes) -> Option<usize>;
@@ -314,17 +302,17 @@ trait Decide {
     fn decides_leaf(s: &Lanes, l: &Lanes) -> Option<usize>;
 }
 
-/// [`BlockScratch::decides`] as written: the portable and AVX2 copies.
+/// The lanes one by one ([`first_negative`]): the portable and AVX2 copies.
 struct Scalar;
 
 impl Decide for Scalar {
     #[inline(always)]
     fn decides(s: &Lanes, m: &Lanes, l: &Lanes) -> Option<usize> {
-        BlockScratch::decides(s, m, l)
+        first_negative(|k| s[k] + m[k] - l[k])
     }
     #[inline(always)]
     fn decides_leaf(s: &Lanes, l: &Lanes) -> Option<usize> {
-        BlockScratch::decides_leaf(s, l)
+        first_negative(|k| s[k] - l[k])
     }
 }
 
@@ -336,23 +324,41 @@ struct Masked;
 
 #[cfg(target_arch = "x86_64")]
 #[allow(unsafe_code)]
+impl Masked {
+    /// The first lane below zero of the values `x(h)` of lanes `8h..8h + 8`.
+    ///
+    /// # Safety
+    /// The CPU has AVX-512F (only the AVX-512 copy of the walk calls it).
+    #[inline(always)]
+    unsafe fn first_negative(x: impl Fn(usize) -> std::arch::x86_64::__m512d) -> Option<usize> {
+        use std::arch::x86_64::*;
+        // SAFETY: AVX-512F, by the caller's contract.
+        unsafe {
+            let z = _mm512_setzero_pd();
+            let mut mask = 0u32;
+            for h in 0..POOL / 8 {
+                mask |= (_mm512_cmp_pd_mask::<_CMP_LT_OQ>(x(h), z) as u32) << (8 * h);
+            }
+            (mask != 0).then(|| mask.trailing_zeros() as usize)
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[allow(unsafe_code)]
 impl Decide for Masked {
     #[inline(always)]
     fn decides(s: &Lanes, m: &Lanes, l: &Lanes) -> Option<usize> {
         use std::arch::x86_64::*;
         // SAFETY: only called from the AVX-512 copy of the walk (the CPU has AVX-512F);
-        // the unaligned loads read lanes 0..8 and 8..16 of 16-lane arrays.
+        // the unaligned loads read lanes 8h..8h + 8 of 16-lane arrays.
         unsafe {
-            let z = _mm512_setzero_pd();
-            let mut mask = 0u32;
-            for h in 0..2 {
+            Masked::first_negative(|h| {
                 let sv = _mm512_loadu_pd(s.as_ptr().add(8 * h));
                 let mv = _mm512_loadu_pd(m.as_ptr().add(8 * h));
                 let lv = _mm512_loadu_pd(l.as_ptr().add(8 * h));
-                let x = _mm512_sub_pd(_mm512_add_pd(sv, mv), lv);
-                mask |= (_mm512_cmp_pd_mask::<_CMP_LT_OQ>(x, z) as u32) << (8 * h);
-            }
-            (mask != 0).then(|| mask.trailing_zeros() as usize)
+                _mm512_sub_pd(_mm512_add_pd(sv, mv), lv)
+            })
         }
     }
     #[inline(always)]
@@ -360,18 +366,17 @@ impl Decide for Masked {
         use std::arch::x86_64::*;
         // SAFETY: as in `decides`.
         unsafe {
-            let z = _mm512_setzero_pd();
-            let mut mask = 0u32;
-            for h in 0..2 {
+            Masked::first_negative(|h| {
                 let sv = _mm512_loadu_pd(s.as_ptr().add(8 * h));
                 let lv = _mm512_loadu_pd(l.as_ptr().add(8 * h));
-                let x = _mm512_sub_pd(sv, lv);
-                mask |= (_mm512_cmp_pd_mask::<_CMP_LT_OQ>(x, z) as u32) << (8 * h);
-            }
-            (mask != 0).then(|| mask.trailing_zeros() as usize)
+                _mm512_sub_pd(sv, lv)
+            })
         }
     }
 }
+
+/// The lanes are taken 8 at a time by [`Masked`].
+const _: () = assert!(POOL.is_multiple_of(8) && POOL <= 32);
 
 /// The first lane `k` with `v(k)` below zero, if any: first the smallest value over the
 /// lanes, in four independent running minima (minpd; a NaN lane is never below zero), then
