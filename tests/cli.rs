@@ -174,3 +174,36 @@ fn help_explains_the_physics_knobs() {
         "{h}"
     );
 }
+
+/// `CABLESPACE_CPU` caps the instruction-set level: a value that names no level is refused
+/// (exit 2, naming the variable), and every level gives the same workspace, byte for byte.
+#[test]
+fn the_cpu_level_cap_is_checked_and_changes_no_result() {
+    let run = |level: &str| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_cablespace"))
+            .args(["workspace", "0", "--format", "csv"])
+            .env("CABLESPACE_CPU", level)
+            .output()
+            .expect("binary runs")
+    };
+    let bad = run("avx-2");
+    assert_eq!(bad.status.code(), Some(2), "{}", crate::stderr(&bad));
+    let msg = crate::stderr(&bad);
+    assert!(
+        msg.contains("CABLESPACE_CPU") && msg.contains("avx-2"),
+        "{msg}"
+    );
+    assert!(bad.stdout.is_empty());
+    let outs: Vec<_> = ["portable", "avx2", "avx512", ""]
+        .into_iter()
+        .map(|l| {
+            let o = run(l);
+            assert_eq!(o.status.code(), Some(0), "{l}: {}", crate::stderr(&o));
+            o.stdout
+        })
+        .collect();
+    assert!(!outs[0].is_empty());
+    for o in &outs[1..] {
+        assert_eq!(o, &outs[0]);
+    }
+}

@@ -225,6 +225,10 @@ pub fn main() -> i32 {
             return code;
         }
     };
+    if let Err(e) = cablespace_cpu::Level::cap() {
+        eprintln!("error: {e}");
+        return 2;
+    }
     match dispatch(cli) {
         Ok(()) => 0,
         Err(f) => {

@@ -30,7 +30,8 @@ pub enum Level {
 
 /// The environment variable that caps the level (`CABLESPACE_CPU=avx2` runs the AVX2 copies
 /// on an AVX-512 CPU; for measurements and for reproducing a run of another machine's
-/// level: the results are the same at every level). Read once, at the first detection.
+/// level: the results are the same at every level). Read once, at the first detection
+/// ([`Level::cap`]).
 pub const CAP_VAR: &str = "CABLESPACE_CPU";
 
 /// 0: not detected yet; otherwise 1 + the level.
@@ -56,16 +57,28 @@ impl Level {
     }
 
     /// What the CPU has, capped by the environment variable [`CAP_VAR`] when it names a
-    /// level (`portable`, `avx2`, `avx512`; anything else is ignored).
+    /// level (`portable`, `avx2`, `avx512`; the library ignores anything else).
     fn detect() -> Level {
         let cpu = Level::of_cpu();
-        match std::env::var(CAP_VAR)
-            .ok()
-            .as_deref()
-            .and_then(Level::parse)
-        {
-            Some(cap) => cap.min(cpu),
-            None => cpu,
+        match Level::cap() {
+            Ok(Some(cap)) => cap.min(cpu),
+            _ => cpu,
+        }
+    }
+
+    /// The cap that [`CAP_VAR`] sets: `Ok(None)` when it is unset or empty, an error naming
+    /// the variable and the accepted values when it names no level. The library ignores a
+    /// bad value (the results are the same at every level); the command line refuses it,
+    /// so that a measurement never runs at a level it did not ask for.
+    pub fn cap() -> Result<Option<Level>, String> {
+        let bad = |v: &dyn std::fmt::Debug| {
+            format!("{CAP_VAR}={v:?}: not a level (portable, avx2 or avx512)")
+        };
+        match std::env::var(CAP_VAR) {
+            Err(std::env::VarError::NotPresent) => Ok(None),
+            Err(std::env::VarError::NotUnicode(v)) => Err(bad(&v)),
+            Ok(v) if v.trim().is_empty() => Ok(None),
+            Ok(v) => Level::parse(&v).map(Some).ok_or_else(|| bad(&v)),
         }
     }
 
