@@ -302,7 +302,7 @@ trait Decide {
     fn decides_leaf(s: &Lanes, l: &Lanes) -> Option<usize>;
 }
 
-/// The lanes one by one ([`first_negative`]): the portable and AVX2 copies.
+/// The lanes one by one ([`first_negative`]): the portable copy.
 struct Scalar;
 
 impl Decide for Scalar {
@@ -375,6 +375,67 @@ impl Decide for Masked {
     }
 }
 
+/// The same lanes with AVX2: the comparisons four at a time (`vcmppd`, an ordered `<`),
+/// their signs gathered into one bit mask (`vmovmskpd`), the first lane its lowest set bit.
+/// The same values in the same order as [`Scalar`], hence the same lane, without its second
+/// pass over the lanes.
+#[cfg(target_arch = "x86_64")]
+struct Masked4;
+
+#[cfg(target_arch = "x86_64")]
+#[allow(unsafe_code)]
+impl Masked4 {
+    /// The first lane below zero of the values `x(h)` of lanes `4h..4h + 4`.
+    ///
+    /// # Safety
+    /// The CPU has AVX2 (only the AVX2 copy of the walk calls it).
+    #[inline(always)]
+    unsafe fn first_negative(x: impl Fn(usize) -> std::arch::x86_64::__m256d) -> Option<usize> {
+        use std::arch::x86_64::*;
+        // SAFETY: AVX2, by the caller's contract.
+        unsafe {
+            let z = _mm256_setzero_pd();
+            let mut mask = 0u32;
+            for h in 0..POOL / 4 {
+                let lt = _mm256_cmp_pd::<_CMP_LT_OQ>(x(h), z);
+                mask |= (_mm256_movemask_pd(lt) as u32) << (4 * h);
+            }
+            (mask != 0).then(|| mask.trailing_zeros() as usize)
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[allow(unsafe_code)]
+impl Decide for Masked4 {
+    #[inline(always)]
+    fn decides(s: &Lanes, m: &Lanes, l: &Lanes) -> Option<usize> {
+        use std::arch::x86_64::*;
+        // SAFETY: only called from the AVX2 copy of the walk (the CPU has AVX2); the
+        // unaligned loads read lanes 4h..4h + 4 of 16-lane arrays.
+        unsafe {
+            Masked4::first_negative(|h| {
+                let sv = _mm256_loadu_pd(s.as_ptr().add(4 * h));
+                let mv = _mm256_loadu_pd(m.as_ptr().add(4 * h));
+                let lv = _mm256_loadu_pd(l.as_ptr().add(4 * h));
+                _mm256_sub_pd(_mm256_add_pd(sv, mv), lv)
+            })
+        }
+    }
+    #[inline(always)]
+    fn decides_leaf(s: &Lanes, l: &Lanes) -> Option<usize> {
+        use std::arch::x86_64::*;
+        // SAFETY: as in `decides`.
+        unsafe {
+            Masked4::first_negative(|h| {
+                let sv = _mm256_loadu_pd(s.as_ptr().add(4 * h));
+                let lv = _mm256_loadu_pd(l.as_ptr().add(4 * h));
+                _mm256_sub_pd(sv, lv)
+            })
+        }
+    }
+}
+
 /// The lanes are taken 8 at a time by [`Masked`].
 const _: () = assert!(POOL.is_multiple_of(8) && POOL <= 32);
 
@@ -418,8 +479,9 @@ impl Evaluator {
     }
 
     /// [`Evaluator::evaluate_block`] with the walk and the tabulation compiled for `level`
-    /// (lowered to what this CPU runs): the AVX2 copy on 4-wide vectors, the AVX-512 one on
-    /// 8-wide vectors with the pool's lanes compared into a mask register ([`Masked`]).
+    /// (lowered to what this CPU runs): the AVX2 copy on 4-wide vectors with the pool's
+    /// lanes compared into a bit mask ([`Masked4`]), the AVX-512 one on 8-wide vectors with
+    /// them compared into a mask register ([`Masked`]).
     /// The same operations in the same order (Rust never fuses or reorders floating-point
     /// arithmetic), so the same results and counters bit for bit at every level (the tests
     /// compare them).
@@ -468,7 +530,7 @@ impl Evaluator {
         out: &mut Vec<Evaluation>,
         cancel: &dyn Fn() -> bool,
     ) -> Result<bool, BlockError> {
-        self.evaluate_block_body::<Scalar>(arrs, algo, sc, threshold, out, cancel)
+        self.evaluate_block_body::<Masked4>(arrs, algo, sc, threshold, out, cancel)
     }
 
     #[cfg(target_arch = "x86_64")]
@@ -753,15 +815,20 @@ pub(crate) fn serpentine(divisions: [u32; 3], np: usize, step: usize) -> usize {
 mod tests {
     use super::walk_order;
 
-    /// The AVX-512 lane search finds the same pool entry as the scalar one, on lanes with
-    /// ties, signed zeros, infinities, NaNs and values a rounding away from the bound.
+    /// The AVX-512 and AVX2 lane searches find the same pool entry as the scalar one, on
+    /// lanes with ties, signed zeros, infinities, NaNs and values a rounding away from the
+    /// bound (each where this CPU runs it).
     #[cfg(target_arch = "x86_64")]
     #[test]
     fn the_masked_lane_search_is_the_scalar_one() {
-        use super::{Decide, Lanes, Masked, POOL, Scalar};
+        use super::{Decide, Lanes, Masked, Masked4, POOL, Scalar};
         use cablespace_cpu::Level;
-        if Level::detected() < Level::Avx512 {
-            eprintln!("no AVX-512 on this CPU: nothing to compare");
+        let (wide, narrow) = (
+            Level::detected() >= Level::Avx512,
+            Level::detected() >= Level::Avx2,
+        );
+        if !narrow {
+            eprintln!("no AVX2 on this CPU: nothing to compare");
             return;
         }
         let specials = [
@@ -809,8 +876,12 @@ mod tests {
                 }
             }
             let a = Scalar::decides(&s, &m, &l);
-            assert_eq!(Masked::decides(&s, &m, &l), a, "{s:?} {m:?} {l:?}");
-            assert_eq!(Masked::decides_leaf(&s, &l), Scalar::decides_leaf(&s, &l));
+            assert_eq!(Masked4::decides(&s, &m, &l), a, "{s:?} {m:?} {l:?}");
+            assert_eq!(Masked4::decides_leaf(&s, &l), Scalar::decides_leaf(&s, &l));
+            if wide {
+                assert_eq!(Masked::decides(&s, &m, &l), a, "{s:?} {m:?} {l:?}");
+                assert_eq!(Masked::decides_leaf(&s, &l), Scalar::decides_leaf(&s, &l));
+            }
             if a.is_some() {
                 hits += 1;
             } else {
@@ -820,8 +891,11 @@ mod tests {
         assert!(hits > 1000 && misses > 1000, "{hits} hits, {misses} misses");
         // All lanes NaN or non-negative: no lane decides.
         let none: Lanes = std::array::from_fn(|k| if k % 2 == 0 { f64::NAN } else { 0.0 });
-        assert_eq!(Masked::decides_leaf(&none, &[0.0; POOL]), None);
+        assert_eq!(Masked4::decides_leaf(&none, &[0.0; POOL]), None);
         assert_eq!(Scalar::decides_leaf(&none, &[0.0; POOL]), None);
+        if wide {
+            assert_eq!(Masked::decides_leaf(&none, &[0.0; POOL]), None);
+        }
     }
 
     /// The serpentine order visits every point once, each next to the one before.
