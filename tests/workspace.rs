@@ -400,3 +400,136 @@ fn block_scratch_follows_its_evaluator() {
     assert_eq!(a, b);
     assert!(a.iter().any(|e| e.n_feasible > 0));
 }
+
+/// The block's relaxed root LP (`cablespace_search::root_lp`) settles the block-points it is
+/// given, both ways and checked: a certificate that passes the walk's root check proves
+/// every arrangement of the block infeasible (each one solved), an answer "the relaxation
+/// is feasible" comes with a point of it (equations, bounds and band checked), and few
+/// solves give up. On the block-points where no arrangement is feasible it proves many.
+#[test]
+fn the_relaxed_root_lp_is_right_both_ways() {
+    use cablespace::feasibility::{FastSeidel, Feasibility, SplitCert, Variant};
+    use cablespace::search::root_lp::{Outcome, RootLp};
+    use cablespace::search::search::chunk_len;
+    use nalgebra::{Vector3, Vector6};
+    let robot = robot_on_small_grid();
+    let chunk = chunk_len(&robot);
+    let ne = robot.exits.len();
+    for mode in [Mode::Hybrid, Mode::Platform] {
+        let eval = Evaluator::new(&robot, mode, &robot.workspace.grid, DEFAULT_TOL);
+        let t = eval.template();
+        let tol = eval.tol();
+        let tolr = tol * t.t_max;
+        let (lo, hi) = (t.t_min - tolr, t.t_max + tolr);
+        let mut algo = FastSeidel::new(Variant::R2Reuse);
+        let mut lp = RootLp::default();
+        let (mut proved, mut empty, mut feasible, mut gave_up, mut weak) = (0, 0, 0, 0, 0);
+        for c in [3u64, 1677, 40, 1000] {
+            let arrs: Vec<_> = (c * chunk..(c + 1) * chunk)
+                .map(|id| robot.arrangement(id).unwrap())
+                .collect();
+            let anchors = &arrs[0].anchors;
+            let nc = anchors.len();
+            let (mut used, mut off) = (Vec::new(), vec![0]);
+            for j in 0..nc {
+                let mut e: Vec<usize> = arrs.iter().map(|a| a.exits[j]).collect();
+                e.sort_unstable();
+                e.dedup();
+                used.extend(e);
+                off.push(used.len());
+            }
+            let wrist: Vec<Vector3<f64>> = (0..nc)
+                .map(|j| match &t.band {
+                    Some(b) => b.w_sw.column(j).into_owned(),
+                    None => Vector3::zeros(),
+                })
+                .collect();
+            lp.forget();
+            for p in 0..eval.grid().len() {
+                let mut cols: Vec<Option<Vector6<f64>>> = vec![None; nc * ne];
+                for j in 0..nc {
+                    for e in 0..ne {
+                        cols[j * ne + e] = eval.column(e, anchors[j], p);
+                    }
+                }
+                if cols.iter().any(Option::is_none) {
+                    continue;
+                }
+                let any_feasible = arrs.iter().any(|a| {
+                    let mut prob = *t;
+                    for j in 0..nc {
+                        prob.w_tp.set_column(j, &cols[j * ne + a.exits[j]].unwrap());
+                    }
+                    algo.counts(&prob, tol).unwrap()
+                });
+                empty += usize::from(!any_feasible);
+                let cert = lp.certificate(t, tol, &used, &off, &cols, ne, &wrist);
+                match lp.last_outcome() {
+                    Outcome::Infeasible => {
+                        let sp = SplitCert::new(&cert.unwrap(), t, tol).unwrap();
+                        let mut sum = 0.0;
+                        for j in 0..nc {
+                            let big = used[off[j]..off[j + 1]]
+                                .iter()
+                                .map(|&e| sp.term(&cols[j * ne + e].unwrap(), &wrist[j]))
+                                .fold(f64::NEG_INFINITY, f64::max);
+                            sum += big;
+                        }
+                        if sum < sp.bound() {
+                            assert!(
+                                !any_feasible,
+                                "{mode} mode, block {c}, point {p}: the LP's certificate holds at the root but an arrangement is feasible"
+                            );
+                            proved += 1;
+                        } else {
+                            weak += 1;
+                        }
+                    }
+                    Outcome::Feasible => {
+                        assert!(cert.is_none());
+                        feasible += 1;
+                        let x = lp.last_tensions();
+                        assert_eq!(x.len(), used.len());
+                        let mut f = -t.wrench;
+                        let mut s = Vector3::zeros();
+                        for j in 0..nc {
+                            let mut sum = 0.0;
+                            for (k, &e) in used[off[j]..off[j + 1]].iter().enumerate() {
+                                let v = x[off[j] + k];
+                                assert!(v >= -1e-9 && v <= hi + 1e-9, "tension {v}");
+                                f += cols[j * ne + e].unwrap() * v;
+                                s += wrist[j] * v;
+                                sum += v;
+                            }
+                            assert!(
+                                sum >= lo - 1e-7 && sum <= hi + 1e-7,
+                                "{mode} mode, block {c}, point {p}: depth {j} sums to {sum}"
+                            );
+                        }
+                        assert!(
+                            f.amax() <= 1e-7 * (1.0 + t.wrench.amax()),
+                            "{mode} mode, block {c}, point {p}: the relaxed point leaves {f}"
+                        );
+                        if let Some(b) = &t.band {
+                            let mu = b.mu + tolr * b.r_d;
+                            let r = s + b.offset;
+                            assert!(r.amax() <= mu + 1e-7, "band {r} beyond {mu}");
+                        }
+                    }
+                    Outcome::GaveUp => gave_up += 1,
+                }
+            }
+        }
+        eprintln!(
+            "{mode} mode: {proved} proved of {empty} block-points without a feasible arrangement; {feasible} relaxations feasible, {weak} certificates too weak, {gave_up} gave up"
+        );
+        assert!(
+            proved * 4 >= empty,
+            "{mode} mode: the LP proved only {proved} of {empty}"
+        );
+        assert!(
+            (gave_up + weak) * 50 <= proved + feasible,
+            "{mode} mode: {gave_up} gave up, {weak} too weak"
+        );
+    }
+}

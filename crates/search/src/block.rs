@@ -20,6 +20,7 @@
 //! the thread that ran the block before: N_S is the same as one arrangement at a time.
 
 use crate::eval::{Evaluation, Evaluator};
+use crate::root_lp::RootLp;
 use cablespace_cpu::Level;
 use cablespace_feasibility::{Certificate, Feasibility, FeasibilityError, SplitCert};
 use cablespace_model::Arrangement;
@@ -55,6 +56,10 @@ pub struct BlockStats {
     pub pool_hits: u64,
     /// Certificates added to the pools.
     pub pool_inserts: u64,
+    /// Relaxed root LPs solved ([`RootLp`]).
+    pub root_lps: u64,
+    /// Of those, the ones whose certificate then decided the whole block at its point.
+    pub root_lp_proofs: u64,
 }
 
 impl std::ops::AddAssign for BlockStats {
@@ -62,6 +67,8 @@ impl std::ops::AddAssign for BlockStats {
         self.tests += o.tests;
         self.pool_hits += o.pool_hits;
         self.pool_inserts += o.pool_inserts;
+        self.root_lps += o.root_lps;
+        self.root_lp_proofs += o.root_lp_proofs;
     }
 }
 
@@ -73,6 +80,8 @@ impl std::ops::Sub for BlockStats {
             tests: self.tests - o.tests,
             pool_hits: self.pool_hits - o.pool_hits,
             pool_inserts: self.pool_inserts - o.pool_inserts,
+            root_lps: self.root_lps - o.root_lps,
+            root_lp_proofs: self.root_lp_proofs - o.root_lp_proofs,
         }
     }
 }
@@ -129,6 +138,8 @@ pub struct BlockScratch {
     clock: u64,
     /// The order the grid points are walked in.
     order: Vec<usize>,
+    /// The block's relaxed root LP.
+    lp: RootLp,
     /// Counters since creation.
     pub stats: BlockStats,
 }
@@ -182,6 +193,7 @@ impl BlockScratch {
             pruned: Vec::new(),
             clock: 0,
             order: walk_order(eval.grid().divisions, np),
+            lp: RootLp::default(),
             stats: BlockStats::default(),
         }
     }
@@ -634,6 +646,18 @@ impl Evaluator {
         let mut prob = *self.template();
         let prepared = self.prepared();
         let mut alive = b;
+        // The block's relaxed root LP (see `root_lp`) at each point where the pool does not
+        // decide the whole block: only after a point where no arrangement of the block was
+        // feasible (feasible points come in clusters, and there the relaxation is feasible
+        // too), and not within two points of an LP whose certificate did not hold (on the
+        // built-in robot's unreduced `--shard 0/48`, 6.5 % of the LPs right after a failed
+        // one succeed, 75 % of those after a successful one). Before it, the certificate
+        // that decided the block at the previous point is tried. Each only adds a pool
+        // entry that the root check must then accept: no answer depends on them.
+        sc.lp.forget();
+        let mut none_before = true;
+        let mut carried: Option<Certificate> = None;
+        let mut lp_failed_at: Option<usize> = None;
         for step in 0..np {
             let p = sc.order[step];
             if cancel() {
@@ -669,6 +693,48 @@ impl Evaluator {
             let tb = p * nc * ne;
             let mb = p * (nc + 1);
             sc.s[0] = [0.0; POOL];
+            let mut found = false;
+            if pool
+                && !any_zero
+                && b > 1
+                && none_before
+                && K::decides(&sc.s[0], &sc.m[mb], &sc.l[p]).is_none()
+            {
+                let mut done = false;
+                if let Some(c) = carried
+                    && root_holds(&c, self, sc)
+                {
+                    sc.clock += 1;
+                    sc.insert(self, p, &c, &arrs[0].exits);
+                    done = K::decides(&sc.s[0], &sc.m[mb], &sc.l[p]).is_some();
+                }
+                if !done && lp_failed_at.is_none_or(|f| step - f >= 3) {
+                    sc.stats.root_lps += 1;
+                    lp_failed_at = Some(step);
+                    if let Some(c) = sc.lp.certificate(
+                        self.template(),
+                        self.tol(),
+                        &sc.used,
+                        &sc.used_off,
+                        &sc.cols,
+                        ne,
+                        &sc.wrist,
+                    ) && root_holds(&c, self, sc)
+                    {
+                        sc.clock += 1;
+                        sc.insert(self, p, &c, &arrs[0].exits);
+                        if K::decides(&sc.s[0], &sc.m[mb], &sc.l[p]).is_some() {
+                            sc.stats.root_lp_proofs += 1;
+                            lp_failed_at = None;
+                        }
+                    }
+                }
+            }
+            carried = if pool {
+                K::decides(&sc.s[0], &sc.m[mb], &sc.l[p]).and_then(|k| sc.certs[p * POOL + k])
+            } else {
+                None
+            };
             let mut i = 0;
             while i < b {
                 sc.clock += 1;
@@ -753,12 +819,14 @@ impl Evaluator {
                     .map_err(|source| BlockError { index: i, source })?;
                     if feasible {
                         sc.n_feasible[i] += 1;
+                        found = true;
                     } else if pool && let Some(c) = algo.last_certificate() {
                         sc.insert(self, p, &c, exits);
                     }
                 }
                 i += 1;
             }
+            none_before = !found;
             if let Some(th) = threshold {
                 let th = th.load(Ordering::Relaxed);
                 let remaining = (np - step - 1) as u32;
@@ -784,6 +852,28 @@ impl Evaluator {
         }
         Ok(true)
     }
+}
+
+/// Whether certificate `c` decides the whole block at the current point (each cable's
+/// largest term over its depth's exits, [`SplitCert::term`]): the test a candidate from
+/// [`RootLp`] passes before it may take a pool entry.
+fn root_holds(c: &Certificate, eval: &Evaluator, sc: &BlockScratch) -> bool {
+    let Some(sp) = SplitCert::new(c, eval.template(), eval.tol()) else {
+        return false;
+    };
+    let mut sum = 0.0;
+    for j in 0..sc.nc {
+        let mut big = f64::NEG_INFINITY;
+        for &e in &sc.used[sc.used_off[j]..sc.used_off[j + 1]] {
+            let Some(w) = &sc.cols[j * sc.ne + e] else {
+                return false;
+            };
+            let t = sp.term(w, &sc.wrist[j]);
+            big = if t > big || t.is_nan() { t } else { big };
+        }
+        sum += big;
+    }
+    sum < sp.bound()
 }
 
 /// The grid points in serpentine order: x back and forth along each row, the rows back and

@@ -9,6 +9,7 @@ pub mod cases;
 pub mod eval;
 pub mod files;
 pub mod merge;
+pub mod root_lp;
 pub mod search;
 pub mod settings;
 pub mod tilt;

@@ -343,6 +343,8 @@ fn summary(
             fallbacks: run.stats.fallbacks,
             pool_hits: run.pool.pool_hits,
             pool_inserts: run.pool.pool_inserts,
+            root_lps: run.pool.root_lps,
+            root_lp_proofs: run.pool.root_lp_proofs,
         },
         equilibrium_this_run: (eval.mode() == Mode::Equilibrium).then(|| EquilibriumCounters {
             tilt_max_deg: eval.robot().workspace.tilt_max_deg,

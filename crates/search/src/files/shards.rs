@@ -188,6 +188,8 @@ pub fn merge(out: &Path, dirs: &[PathBuf]) -> Result<Summary, FilesError> {
     c.fallbacks = sum(&|s| s.certificates_this_run.fallbacks);
     c.pool_hits = sum(&|s| s.certificates_this_run.pool_hits);
     c.pool_inserts = sum(&|s| s.certificates_this_run.pool_inserts);
+    c.root_lps = sum(&|s| s.certificates_this_run.root_lps);
+    c.root_lp_proofs = sum(&|s| s.certificates_this_run.root_lp_proofs);
     if let Some(e) = &mut merged.equilibrium_this_run {
         let eq = |f: &dyn Fn(&super::summary::EquilibriumCounters) -> u64| {
             sum(&|s| s.equilibrium_this_run.as_ref().map_or(0, f))

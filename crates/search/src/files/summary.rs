@@ -239,6 +239,12 @@ pub struct Certificates {
     pub pool_hits: u64,
     /// Certificates added to a pool.
     pub pool_inserts: u64,
+    /// Relaxed root LPs solved (a block at a point, see `cablespace_search::root_lp`).
+    #[serde(default)]
+    pub root_lps: u64,
+    /// Of those, the ones whose certificate then decided the whole block at its point.
+    #[serde(default)]
+    pub root_lp_proofs: u64,
 }
 
 /// `equilibrium_this_run`: the counters of the tilt solver.
