@@ -12,7 +12,9 @@
 //! subtree with one comparison. Only the arrangements no pooled certificate decides go to
 //! the feasibility algorithm ([`Feasibility::counts_at`], with the arrangement's index as
 //! slot: it carries certificates from grid point to grid point); the certificate behind a
-//! new infeasible answer ([`Feasibility::last_certificate`]) joins the pool.
+//! new infeasible answer ([`Feasibility::last_certificate`]) joins the pool. Where no pooled
+//! certificate decides the whole block at a point, the Farkas certificate of the block's
+//! relaxation ([`RootLp`]) may: it joins the pool when the root check then holds.
 //!
 //! Exactness: a pooled certificate decides an arrangement only when it proves that
 //! arrangement's problem infeasible with the safety margins of [`SplitCert`] (the same as
