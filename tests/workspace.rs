@@ -533,3 +533,50 @@ fn the_relaxed_root_lp_is_right_both_ways() {
         );
     }
 }
+
+/// An algorithm without certificates (the reference) gets every test of a block: no pooled
+/// certificate and no relaxed root LP decides for it, and its counts are the fast
+/// algorithm's.
+#[test]
+fn the_reference_gets_every_test_of_a_block() {
+    use cablespace::feasibility::{FastSeidel, Feasibility, Variant, by_name};
+    use cablespace::search::BlockScratch;
+    use cablespace::search::search::chunk_len;
+    let robot = Robot::preset("ls2n-psw")
+        .unwrap()
+        .with_overrides(&["workspace.divisions=[1, 1, 2]".parse().unwrap()])
+        .unwrap();
+    let chunk = chunk_len(&robot);
+    let never = || false;
+    let eval = Evaluator::new(&robot, Mode::Hybrid, &robot.workspace.grid, DEFAULT_TOL);
+    let arrs: Vec<_> = (3 * chunk..4 * chunk)
+        .map(|id| robot.arrangement(id).unwrap())
+        .collect();
+    let mut reference = by_name("reference").unwrap();
+    assert!(!reference.gives_certificates());
+    let mut sc = BlockScratch::new(&eval);
+    let mut out = Vec::new();
+    assert!(
+        eval.evaluate_block(&arrs, reference.as_mut(), &mut sc, None, &mut out, &never)
+            .unwrap()
+    );
+    assert_eq!(sc.stats.pool_hits, 0);
+    assert_eq!(sc.stats.root_lps, 0);
+    assert_eq!(
+        reference.stats().tests,
+        (arrs.len() * eval.grid().len()) as u64
+    );
+    let mut fast = FastSeidel::new(Variant::R2Reuse);
+    assert!(fast.gives_certificates());
+    let mut sc = BlockScratch::new(&eval);
+    let mut fast_out = Vec::new();
+    assert!(
+        eval.evaluate_block(&arrs, &mut fast, &mut sc, None, &mut fast_out, &never)
+            .unwrap()
+    );
+    assert!(sc.stats.pool_hits > 0);
+    let counts = |o: &[cablespace::search::eval::Evaluation]| -> Vec<u32> {
+        o.iter().map(|e| e.n_feasible).collect()
+    };
+    assert_eq!(counts(&out), counts(&fast_out));
+}

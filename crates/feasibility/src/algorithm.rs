@@ -139,6 +139,13 @@ pub trait Feasibility: Send {
         None
     }
 
+    /// Whether [`Feasibility::last_certificate`] gives certificates: the search then pools
+    /// them, and adds its own whole-block ones (`cablespace_search::root_lp`). An algorithm
+    /// without (the reference) gets every test.
+    fn gives_certificates(&self) -> bool {
+        false
+    }
+
     /// Forget the reuse state that follows the grid (called at the start of each
     /// arrangement).
     fn reset(&mut self) {}

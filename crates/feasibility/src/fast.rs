@@ -806,6 +806,10 @@ impl Feasibility for FastSeidel {
         self.last_cert
     }
 
+    fn gives_certificates(&self) -> bool {
+        true
+    }
+
     fn margin(&mut self, p: &Problem) -> Result<f64, FeasibilityError> {
         check_problem(p)?;
         self.stats.tests += 1;

@@ -657,6 +657,7 @@ impl Evaluator {
         // that decided the block at the previous point is tried. Each only adds a pool
         // entry that the root check must then accept: no answer depends on them.
         sc.lp.forget();
+        let root_lp = algo.gives_certificates();
         let mut none_before = true;
         let mut carried: Option<Certificate> = None;
         let mut lp_failed_at: Option<usize> = None;
@@ -697,6 +698,7 @@ impl Evaluator {
             sc.s[0] = [0.0; POOL];
             let mut found = false;
             if pool
+                && root_lp
                 && !any_zero
                 && b > 1
                 && none_before
