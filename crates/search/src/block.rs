@@ -14,7 +14,7 @@
 //! slot: it carries certificates from grid point to grid point); the certificate behind a
 //! new infeasible answer ([`Feasibility::last_certificate`]) joins the pool. Where no pooled
 //! certificate decides the whole block at a point, the Farkas certificate of the block's
-//! relaxation ([`RootLp`]) may: it joins the pool when the root check then holds.
+//! relaxation ([`RootLp`]) may: it joins the pool when its terms beat the whole block.
 //!
 //! Exactness: a pooled certificate decides an arrangement only when it proves that
 //! arrangement's problem infeasible with the safety margins of [`SplitCert`] (the same as
@@ -58,7 +58,7 @@ pub struct BlockStats {
     pub pool_hits: u64,
     /// Certificates added to the pools.
     pub pool_inserts: u64,
-    /// Relaxed root LPs solved ([`RootLp`]).
+    /// Relaxed root LPs attempted ([`RootLp`]; those it refuses, e.g. too large, included).
     pub root_lps: u64,
     /// Of those, the ones whose certificate then decided the whole block at its point.
     pub root_lp_proofs: u64,

@@ -19,16 +19,19 @@
 //! and returns the row prices of its optimum when infeasibility is left: `y` (the plate
 //! rows) and `λ` (the band rows) are then a Farkas certificate of the relaxed problem (LP
 //! duality: with costs 1 on the artificials and ±1 on a basic variable outside its bounds,
-//! the prices satisfy `|πᵀa_j| ≤ 1` for every column at the optimum, so `πᵀb` exceeds the
-//! largest `πᵀ(Σ a_j x_j)` over the bounds; `docs/model.md` §5 states the certificate's
-//! inequality). A solve starts from the basis of the block's previous solve (a
+//! the optimum's reduced costs give `πᵀa_j ≤ 0` for a variable at its lower bound, `≥ 0` at
+//! its upper bound and `= 0` for a basic one within its bounds, so `πᵀb` exceeds the largest
+//! `Σ_j max πᵀa_j x_j` over the bounds by exactly the infeasibility left; `docs/model.md` §5
+//! states the certificate's inequality). A solve starts from the basis of the block's previous solve (a
 //! neighbouring point: B⁻¹ refactored from this point's columns; basic variables that land
 //! outside their bounds are priced by the same phase 1, which brings them back), about 11
 //! pivots against 35 from the artificial basis.
 //!
 //! Nothing here is trusted: the walk tabulates the candidate like any pooled certificate
-//! ([`cablespace_feasibility::SplitCert`], with its safety margins and rounding guard) and
-//! keeps it only if the root check then holds. A wrong, weak or non-finite candidate, an
+//! ([`cablespace_feasibility::SplitCert`], with its safety margins and rounding guard),
+//! after checking that its terms beat the whole block (`block::root_holds`); the walk's own
+//! root check on the tabulated terms then decides the block (its rounding guard is a little
+//! larger, so rarely it does not, and the entry merely stays in the pool). A wrong, weak or non-finite candidate, an
 //! iteration limit reached, a problem too large for the arrays: each only means the walk
 //! proceeds as without it, so the answers never depend on this solver.
 
@@ -421,6 +424,10 @@ impl RootLp {
                 }
             }
             let obj = self.infeasibility(m, ns);
+            if !obj.is_finite() {
+                // A value that is not finite (a NaN column): no answer.
+                return None;
+            }
             if obj < last_obj - 1e-12 * scale {
                 stall = 0;
             } else {
@@ -464,7 +471,9 @@ impl RootLp {
         let mut z = 0.0;
         for &b in &self.basis[..m] {
             let x = self.x[b];
-            z += if b >= ns {
+            z += if x.is_nan() {
+                f64::NAN
+            } else if b >= ns {
                 x
             } else if x < self.lo[b] {
                 self.lo[b] - x
@@ -518,8 +527,9 @@ impl RootLp {
     /// Starts from the previous solve's basis: B⁻¹ from this point's columns (Gauss–Jordan
     /// with partial pivoting), the nonbasic variables at their bounds, the basic ones from
     /// them. An artificial whose value comes out negative has its column's sign flipped; a
-    /// nearly singular basis or a structural basic variable out of its bounds refuses (the
-    /// caller then starts cold).
+    /// structural basic variable out of its bounds stays (phase 1 prices it and brings it
+    /// back); a nearly singular basis or a value that is not finite refuses (the caller then
+    /// starts cold).
     fn warm_start(&mut self, dims: (usize, usize, usize), p: &Problem) -> bool {
         let (nt, nc, nb) = dims;
         let m = 6 + nb + nc;

@@ -239,7 +239,7 @@ pub struct Certificates {
     pub pool_hits: u64,
     /// Certificates added to a pool.
     pub pool_inserts: u64,
-    /// Relaxed root LPs solved (a block at a point, see `cablespace_search::root_lp`).
+    /// Relaxed root LPs attempted (a block at a point, see `cablespace_search::root_lp`).
     #[serde(default)]
     pub root_lps: u64,
     /// Of those, the ones whose certificate then decided the whole block at its point.
