@@ -306,6 +306,24 @@ impl BlockScratch {
     }
 }
 
+impl BlockScratch {
+    /// [`BlockScratch::insert`] of a certificate for the whole block at point `p`, before
+    /// the walk there: the pool entry that then decides the block, if any.
+    #[inline(always)]
+    fn insert_at_root<K: Decide>(
+        &mut self,
+        eval: &Evaluator,
+        p: usize,
+        c: &Certificate,
+        exits: &[usize],
+    ) -> Option<usize> {
+        self.clock += 1;
+        self.insert(eval, p, c, exits);
+        let mb = p * (self.nc + 1);
+        K::decides(&self.s[0], &self.m[mb], &self.l[p])
+    }
+}
+
 /// How the walk finds the pool entry that decides a node: the first lane `k` with
 /// `s + m − l < 0` (⇔ `s + m < l`: prefix sums `s`, suffix bounds `m`, bounds `l` of the
 /// point's pool), or at a leaf, whose suffix bounds are zero, with `s − l < 0`.
@@ -697,22 +715,19 @@ impl Evaluator {
             let mb = p * (nc + 1);
             sc.s[0] = [0.0; POOL];
             let mut found = false;
-            if pool
-                && root_lp
-                && !any_zero
-                && b > 1
-                && none_before
-                && K::decides(&sc.s[0], &sc.m[mb], &sc.l[p]).is_none()
-            {
-                let mut done = false;
+            // The pool entry that decides the whole block here, if any.
+            let mut root = if pool {
+                K::decides(&sc.s[0], &sc.m[mb], &sc.l[p])
+            } else {
+                None
+            };
+            if root.is_none() && pool && root_lp && !any_zero && b > 1 && none_before {
                 if let Some(c) = carried
                     && root_holds(&c, self, sc)
                 {
-                    sc.clock += 1;
-                    sc.insert(self, p, &c, &arrs[0].exits);
-                    done = K::decides(&sc.s[0], &sc.m[mb], &sc.l[p]).is_some();
+                    root = sc.insert_at_root::<K>(self, p, &c, &arrs[0].exits);
                 }
-                if !done && lp_failed_at.is_none_or(|f| step - f >= 3) {
+                if root.is_none() && lp_failed_at.is_none_or(|f| step - f >= 3) {
                     sc.stats.root_lps += 1;
                     lp_failed_at = Some(step);
                     if let Some(c) = sc.lp.certificate(
@@ -725,20 +740,15 @@ impl Evaluator {
                         &sc.wrist,
                     ) && root_holds(&c, self, sc)
                     {
-                        sc.clock += 1;
-                        sc.insert(self, p, &c, &arrs[0].exits);
-                        if K::decides(&sc.s[0], &sc.m[mb], &sc.l[p]).is_some() {
+                        root = sc.insert_at_root::<K>(self, p, &c, &arrs[0].exits);
+                        if root.is_some() {
                             sc.stats.root_lp_proofs += 1;
                             lp_failed_at = None;
                         }
                     }
                 }
             }
-            carried = if pool {
-                K::decides(&sc.s[0], &sc.m[mb], &sc.l[p]).and_then(|k| sc.certs[p * POOL + k])
-            } else {
-                None
-            };
+            carried = root.and_then(|k| sc.certs[p * POOL + k]);
             let mut i = 0;
             while i < b {
                 sc.clock += 1;
@@ -751,9 +761,8 @@ impl Evaluator {
                 // leaf is checked there (a node is only a shortcut to its leaves).
                 let shared = if i + 1 < b { sc.lcp[i + 1] } else { 0 };
                 let mut decided_at = None;
-                if pool
-                    && i == 0
-                    && let Some(k) = K::decides(&sc.s[0], &sc.m[mb], &sc.l[p])
+                if i == 0
+                    && let Some(k) = root
                 {
                     sc.stamp[p * POOL + k] = sc.clock;
                     decided_at = Some(0);

@@ -167,10 +167,6 @@ impl RootLp {
             return None;
         }
         let row_d = 6 + nb;
-        // The residual of the starting point (every structural variable at its lower
-        // bound: tensions 0, depth sums lo, band values their lower end).
-        let mut r = [0.0; MAX_ROWS];
-        r[..6].copy_from_slice(p.wrench.as_slice());
         let mut j = 0;
         for d in 0..nc {
             self.s[d] = if nb > 0 { wrist[d].into() } else { [0.0; 3] };
@@ -185,14 +181,12 @@ impl RootLp {
             }
             let v = nt + d;
             (self.lo[v], self.hi[v]) = (lo, hi);
-            r[row_d + d] += lo;
         }
         if let Some(b) = band {
             let mu = b.mu + tolr * b.r_d;
             for k in 0..3 {
                 let v = nt + nc + k;
                 (self.lo[v], self.hi[v]) = (-b.offset[k] - mu, -b.offset[k] + mu);
-                r[6 + k] += self.lo[v];
             }
         }
         let ns = nt + nc + nb;
@@ -205,18 +199,19 @@ impl RootLp {
         if warm {
             self.warm_starts += 1;
         } else {
-            for j in 0..ns {
-                self.x[j] = self.lo[j];
-                self.status[j] = Status::Lower;
+            // Every structural variable at its lower bound (tensions 0, depth sums lo, band
+            // values their lower end), the artificials basic on what is left.
+            self.status[..ns].fill(Status::Lower);
+            self.status[ns..ns + m].fill(Status::Basic);
+            for i in 0..m {
+                self.basis[i] = ns + i;
             }
+            let r = self.residual(dims, p);
             self.binv = [[0.0; MAX_ROWS]; MAX_ROWS];
             for i in 0..m {
-                let j = ns + i;
                 let sg = if r[i] >= 0.0 { 1.0 } else { -1.0 };
                 self.sign[i] = sg;
-                self.x[j] = r[i].abs();
-                self.status[j] = Status::Basic;
-                self.basis[i] = j;
+                self.x[ns + i] = r[i].abs();
                 self.binv[i][i] = sg;
             }
         }
@@ -468,22 +463,26 @@ impl RootLp {
     /// Phase 1's objective: the artificials' sum and how far the structural basic
     /// variables are outside their bounds.
     fn infeasibility(&self, m: usize, ns: usize) -> f64 {
-        let mut z = 0.0;
-        for &b in &self.basis[..m] {
-            let x = self.x[b];
-            z += if x.is_nan() {
-                f64::NAN
-            } else if b >= ns {
-                x
-            } else if x < self.lo[b] {
-                self.lo[b] - x
-            } else if x > self.hi[b] {
-                x - self.hi[b]
-            } else {
-                0.0
-            };
+        self.basis[..m].iter().map(|&b| self.phase1(b, ns).1).sum()
+    }
+
+    /// Basic variable `b`'s part of phase 1's objective: its slope (1 for an artificial; for
+    /// a structural one −1 below its lower bound, 1 above its upper bound, 0 within or NaN)
+    /// and its amount (the artificial's value, the distance outside the bounds; NaN for a
+    /// NaN value).
+    fn phase1(&self, b: usize, ns: usize) -> (f64, f64) {
+        let x = self.x[b];
+        if b >= ns {
+            (1.0, x)
+        } else if x.is_nan() {
+            (0.0, f64::NAN)
+        } else if x < self.lo[b] {
+            (-1.0, self.lo[b] - x)
+        } else if x > self.hi[b] {
+            (1.0, x - self.hi[b])
+        } else {
+            (0.0, 0.0)
         }
-        z
     }
 
     /// How the last solve ended.
@@ -522,6 +521,29 @@ impl RootLp {
             c[j - ns] = self.sign[j - ns];
         }
         c
+    }
+
+    /// Puts the nonbasic variables at their bounds and returns what is left of the right-hand
+    /// side (`−w_g` on the plate rows, 0 elsewhere) for the basic ones.
+    fn residual(&mut self, dims: (usize, usize, usize), p: &Problem) -> [f64; MAX_ROWS] {
+        let (nt, nc, nb) = dims;
+        let m = 6 + nb + nc;
+        let mut rhs = [0.0; MAX_ROWS];
+        rhs[..6].copy_from_slice(p.wrench.as_slice());
+        for j in 0..nt + nc + nb + m {
+            match self.status[j] {
+                Status::Basic => continue,
+                Status::Lower => self.x[j] = self.lo[j],
+                Status::Upper => self.x[j] = self.hi[j],
+            }
+            if self.x[j] != 0.0 {
+                let c = self.column(j, dims);
+                for i in 0..m {
+                    rhs[i] -= c[i] * self.x[j];
+                }
+            }
+        }
+        rhs
     }
 
     /// Starts from the previous solve's basis: B⁻¹ from this point's columns (Gauss–Jordan
@@ -573,22 +595,7 @@ impl RootLp {
             bm[c] = rb;
             inv[c] = ri;
         }
-        // The nonbasic variables at their bounds, and what is left for the basic ones.
-        let mut rhs = [0.0; MAX_ROWS];
-        rhs[..6].copy_from_slice(p.wrench.as_slice());
-        for j in 0..ns + m {
-            match self.status[j] {
-                Status::Basic => continue,
-                Status::Lower => self.x[j] = self.lo[j],
-                Status::Upper => self.x[j] = self.hi[j],
-            }
-            if self.x[j] != 0.0 {
-                let c = self.column(j, dims);
-                for i in 0..m {
-                    rhs[i] -= c[i] * self.x[j];
-                }
-            }
-        }
+        let rhs = self.residual(dims, p);
         let ftol = 1e-9 * p.wrench.amax().max(p.t_max).max(1.0);
         for r in 0..m {
             let mut v = 0.0;
@@ -619,16 +626,10 @@ impl RootLp {
     fn prices(&self, m: usize, ns: usize, pi: &mut [f64; MAX_ROWS]) {
         *pi = [0.0; MAX_ROWS];
         for (&b, row) in self.basis[..m].iter().zip(&self.binv) {
-            let x = self.x[b];
-            let c = if b >= ns {
-                1.0
-            } else if x < self.lo[b] {
-                -1.0
-            } else if x > self.hi[b] {
-                1.0
-            } else {
+            let c = self.phase1(b, ns).0;
+            if c == 0.0 {
                 continue;
-            };
+            }
             for (v, &r) in pi.iter_mut().zip(row) {
                 *v += c * r;
             }
