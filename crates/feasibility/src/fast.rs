@@ -136,7 +136,8 @@ impl FastSeidel {
 
     /// The specialised `n = 8` relaxed test ([`crate::fast8`]), with or without reuse.
     /// Anything it cannot decide exactly (rank < 6, ill-conditioned, failed verification)
-    /// goes to [`FastSeidel::counts_full`]. Compiled for AVX-512 too, run at `self.level`.
+    /// goes to [`FastSeidel::counts_full`]. Compiled for AVX2 and AVX-512 too, run at
+    /// `self.level`.
     fn counts8(
         &mut self,
         p: &Problem,
@@ -150,12 +151,35 @@ impl FastSeidel {
             // SAFETY: `level` is clamped to what this CPU runs (`with_level`).
             return unsafe { self.counts8_avx512(p, tol, reuse, slot) };
         }
+        #[cfg(target_arch = "x86_64")]
+        #[allow(unsafe_code)]
+        if self.level == Level::Avx2 {
+            // SAFETY: `level` is clamped to what this CPU runs (`with_level`).
+            return unsafe { self.counts8_avx2(p, tol, reuse, slot) };
+        }
         self.counts8_body(p, tol, reuse, slot)
     }
 
     /// [`FastSeidel::counts8`] compiled for AVX-512 (the elimination's and the 2-D LP's
     /// arithmetic on wider vectors): the same operations in the same order, so the same
     /// answers and certificates bit for bit.
+    /// [`FastSeidel::counts8`] compiled for AVX2 (the CPUs without AVX-512): the same
+    /// operations in the same order, so the same answers and certificates bit for bit. The
+    /// certificate checks and the certificate construction are inlined into it
+    /// (`fast8::cert_valid8`, `fast8::certificate8`), so they run on AVX2 too.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    #[allow(unsafe_code)]
+    unsafe fn counts8_avx2(
+        &mut self,
+        p: &Problem,
+        tol: f64,
+        reuse: bool,
+        slot: Option<usize>,
+    ) -> Result<bool, FeasibilityError> {
+        self.counts8_body(p, tol, reuse, slot)
+    }
+
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f,avx512vl,avx512dq,avx512bw,avx512cd,avx2")]
     #[allow(unsafe_code)]

@@ -430,6 +430,7 @@ fn half_plane(rows: &Rows8, id: u8, lo: f64, hi: f64) -> ([f64; 2], f64) {
 
 /// A Farkas certificate from the contradictory half-planes `ids` of the relaxed test, or
 /// `None` when it does not verify (it then is not stored; the verdict stands on the LP).
+#[inline(always)]
 pub(crate) fn certificate8(
     p: &Problem,
     e: &Elim8,
@@ -552,7 +553,7 @@ pub(crate) fn certificate8(
 /// The gap is computed first; the rounding guard (`1e-12` times the sum of the absolute
 /// values of every product, bounded by `Σ_i |y_i| Σ_j |W_ij|`, likewise for the band) only
 /// when the gap is positive.
-#[inline]
+#[inline(always)]
 pub(crate) fn cert_valid8(c: &Certificate, p: &Problem, tol: f64) -> bool {
     let lo = p.t_min - tol;
     let hi = p.t_max + tol;
