@@ -117,11 +117,12 @@ pub trait Feasibility: Send {
         self.counts(p, tol)
     }
 
-    /// [`Feasibility::counts_at`] for a problem its caller has shown valid beforehand —
-    /// [`crate::check_problem_fast`] passes on it and `tol` is finite and ≥ 0 — so the
-    /// per-test check may be skipped: the search's block walk, whose problems are a checked
-    /// template with the columns of a checked table. The same answer as `counts_at`; by
-    /// default it is `counts_at`.
+    /// [`Feasibility::counts_at`] for a problem its caller has shown valid and in units of
+    /// one beforehand — [`crate::check_problem_fast`] passes on it, `p.units()` is one and
+    /// `tol` is finite and ≥ 0 — so the per-test check and the choice of units may be
+    /// skipped: the search's block walk, whose problems are a checked template with the
+    /// columns of a checked table. The same answer as `counts_at`; by default it is
+    /// `counts_at`.
     fn counts_at_prepared(
         &mut self,
         p: &Problem,

@@ -816,9 +816,11 @@ impl Feasibility for FastSeidel {
         slot: usize,
     ) -> Result<bool, FeasibilityError> {
         debug_assert!(check_problem_fast(p).is_ok() && check_tol(tol).is_ok());
+        debug_assert!(p.units().is_one());
         self.stats.tests += 1;
         self.last_cert = None;
-        self.in_units(p, tol, |s, q, t| s.counts_at_u(q, t, slot))
+        // In units of one already: what `in_units` would do, without finding the units.
+        self.counts_at_u(p, tol * p.t_max, slot)
     }
 
     fn forget(&mut self) {

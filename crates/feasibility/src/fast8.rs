@@ -48,7 +48,7 @@ impl Elim8 {
     /// `y` with `W_Bᵀ y = h_B` (`h_B[k]` for basic column `basic[k]`), from the recorded
     /// Gauss–Jordan steps: `W_B⁻¹ = Pᵀ E₆⋯E₁`, so `y = E₁ᵀ⋯E₆ᵀ (P h_B)` and each `E_kᵀ`
     /// changes only entry `prow[k]`.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn solve_transposed(&self, hb: &[f64; 6]) -> [f64; 6] {
         let mut v = [0.0f64; 6];
         for k in 0..6 {

@@ -53,6 +53,7 @@ impl SplitCert {
     /// columns are not read), relaxed by `tol` (a fraction of t_max, as for
     /// [`crate::Feasibility::counts`]). `None` when anything is not finite. In
     /// platform mode (`p.band` is `None`) `λ` is ignored.
+    #[inline(always)]
     pub fn new(c: &Certificate, p: &Problem, tol: f64) -> Option<SplitCert> {
         let tol = tol * p.t_max;
         let lo = p.t_min - tol;

@@ -110,7 +110,10 @@ impl Evaluator {
             band,
         }
         .in_units(units);
-        let prepared = table.as_ref().is_some_and(|t| prepared(t, &template, tol));
+        let always: Vec<usize> = robot.loops.iter().flatten().copied().collect();
+        let prepared = table
+            .as_ref()
+            .is_some_and(|t| prepared(t, &template, tol, (n_anchors, n_exits), &always));
         Evaluator {
             robot: robot.clone(),
             mode,
@@ -128,7 +131,8 @@ impl Evaluator {
     /// Whether the problems the block walk builds (the template with W_TP columns of the
     /// table) are all valid for the algorithms, shown once: every column finite (a problem
     /// of finite columns and a valid template passes `check_problem`, hence its fast form),
-    /// the template valid, the tolerance finite and ≥ 0. The walk then calls
+    /// the template valid, the tolerance finite and ≥ 0, and every problem in units of one
+    /// ([`cablespace_feasibility::Units::is_one`]). The walk then calls
     /// [`Feasibility::counts_at_prepared`], which skips the per-test check.
     pub fn prepared(&self) -> bool {
         self.prepared
@@ -295,13 +299,44 @@ pub fn robot_units(robot: &Robot) -> Units {
     }
 }
 
-/// [`Evaluator::prepared`] for a column table and a template.
-fn prepared(table: &[Option<Vector6<f64>>], template: &Problem, tol: f64) -> bool {
-    let columns = table
+/// [`Evaluator::prepared`] for a column table (`n_anchors` × `n_exits` per point) and a
+/// template; `always` lists the anchors every arrangement uses (the loop strands').
+///
+/// Units of one for every problem of the walk: [`Problem::units`] takes F from t_max and L
+/// from the largest moment entry over the problem's columns ("arm"), so it is one when the
+/// template's t_max rounds to the force unit 1 and that largest entry is 0 or in the range
+/// where [`length_unit`] is 1. It is at most 64 when every column's is; it is at least
+/// 1/64 when at every point some anchor of `always` has that much towards every exit (its
+/// column is in every problem there), or else when every column's own is 0 or in range.
+fn prepared(
+    table: &[Option<Vector6<f64>>],
+    template: &Problem,
+    tol: f64,
+    (n_anchors, n_exits): (usize, usize),
+    always: &[usize],
+) -> bool {
+    let arm = |c: &Vector6<f64>| c.fixed_rows::<3>(3).amax();
+    let finite = table
         .iter()
         .flatten()
-        .all(|c| c.iter().all(|x| x.is_finite()));
-    columns && check_problem_fast(template).is_ok() && tol.is_finite() && tol >= 0.0
+        .all(|c| c.iter().all(|x| x.is_finite()) && arm(c) <= 64.0);
+    let per_point = n_anchors * n_exits;
+    let held = per_point > 0
+        && !always.is_empty()
+        && table.chunks(per_point).all(|pt| {
+            always.iter().any(|&a| {
+                pt[a * n_exits..(a + 1) * n_exits]
+                    .iter()
+                    .all(|c| c.is_some_and(|c| arm(&c) >= 1.0 / 64.0))
+            })
+        });
+    let each = || table.iter().flatten().all(|c| length_unit(arm(c)) == 1.0);
+    finite
+        && (held || each())
+        && check_problem_fast(template).is_ok()
+        && pow2_near(template.t_max) == 1.0
+        && tol.is_finite()
+        && tol >= 0.0
 }
 
 /// A W_TP column with its moment rows divided by the length unit (`il` = 1/L).
@@ -313,4 +348,75 @@ fn arms(mut c: Vector6<f64>, il: f64) -> Vector6<f64> {
         }
     }
     c
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The prepared path is shown only when every gather of columns is in units of one.
+    /// A table of 2 points × 2 anchors × 2 exits, anchor 0 used by every arrangement.
+    #[test]
+    fn prepared_means_units_of_one() {
+        let template = Problem {
+            n: 2,
+            w_tp: SMatrix::zeros(),
+            wrench: Vector6::new(0.0, 0.0, -0.5, 0.0, 0.0, 0.0),
+            t_min: 0.01,
+            t_max: 1.0,
+            band: None,
+        };
+        let col = |arm: f64| Some(Vector6::new(0.0, 0.6, 0.8, arm, -0.5 * arm, 0.0));
+        let dims = (2, 2);
+        let ok = |t: &[Option<Vector6<f64>>], always: &[usize]| {
+            prepared(t, &template, 1e-6, dims, always)
+        };
+        // Anchor 1's columns are small, but anchor 0's are in every problem.
+        let table = [
+            col(0.3),
+            col(-2.0),
+            col(1e-3),
+            None,
+            col(0.5),
+            col(0.2),
+            col(0.0),
+            col(1e-4),
+        ];
+        assert!(ok(&table, &[0]));
+        // Not when anchor 1 may be used alone, nor when anchor 0 is small at one point.
+        assert!(!ok(&table, &[]));
+        assert!(!ok(&table, &[1]));
+        let mut t = table;
+        t[5] = col(1e-3);
+        assert!(!ok(&t, &[0]));
+        // Without such an anchor, every column in range is enough.
+        let each = [
+            col(0.3),
+            col(-2.0),
+            col(0.1),
+            None,
+            col(0.5),
+            col(0.2),
+            col(0.0),
+            col(3.0),
+        ];
+        assert!(ok(&each, &[]));
+        // A column too large, in any case.
+        let mut t = table;
+        t[7] = col(100.0);
+        assert!(!ok(&t, &[0]));
+        // Such problems would indeed be rescaled.
+        for arm in [1e-3, 100.0] {
+            let mut q = template;
+            q.w_tp.set_column(0, &col(arm).unwrap());
+            q.w_tp.set_column(1, &col(arm).unwrap());
+            assert!(!q.units().is_one(), "arm {arm}");
+        }
+        let heavy = Problem {
+            t_max: 3.0,
+            ..template
+        };
+        assert!(!prepared(&table, &heavy, 1e-6, dims, &[0]));
+        assert!(!prepared(&table, &template, f64::NAN, dims, &[0]));
+    }
 }

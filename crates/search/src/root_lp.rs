@@ -141,6 +141,7 @@ impl RootLp {
     /// `used[off[d]..off[d + 1]]`, with columns `cols[d * ne + e]` (all present) and wrist
     /// column `wrist[d]`.
     #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
     pub fn certificate(
         &mut self,
         p: &Problem,
