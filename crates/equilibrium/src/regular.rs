@@ -122,8 +122,8 @@ fn enclosure(
     psi_max: f64,
 ) -> [[f64; 6]; 6] {
     let (bf, bm) = b;
-    let ca = c * a;
-    let cd = c * d;
+    let ca = product(c, a);
+    let cd = product(c, d);
     // Per row i of C: Σ_r |C_ir| over the force rows r < 3 and over the moment rows; with
     // the largest entries of |A| and |D| they bound the rounding of the products
     // (|C||A|)_ij and (|C||D_i|)_ij by row.
@@ -149,6 +149,29 @@ fn enclosure(
         }
     }
     g
+}
+
+/// `c · b`, the operations of nalgebra's `c * b` in its order (each column of the result
+/// is c's column 0 times b's entry, then c's column k times b's entry plus the sum so far,
+/// k = 1..5: `gemv`), so the same bits; inlined, so that it runs in the AVX2 copy of the
+/// test (nalgebra's generic product stays out of line, on the baseline instruction set).
+#[inline(always)]
+fn product<const N: usize>(c: &Matrix6<f64>, b: &SMatrix<f64, 6, N>) -> SMatrix<f64, 6, N> {
+    let mut out = SMatrix::<f64, 6, N>::zeros();
+    for j in 0..N {
+        let x = b[(0, j)];
+        for i in 0..6 {
+            out[(i, j)] = c[(i, 0)] * x;
+        }
+        for k in 1..6 {
+            let x = b[(k, j)];
+            for i in 0..6 {
+                // nalgebra's c·x + y, the same sum (addition commutes bit for bit).
+                out[(i, j)] += c[(i, k)] * x;
+            }
+        }
+    }
+    out
 }
 
 /// An approximate inverse of `a` by Gauss–Jordan elimination with partial pivoting; `None`
@@ -319,6 +342,34 @@ mod tests {
     use cablespace_model::rng::Rng;
 
     /// A = [M | w′] of `s` at `p` and orientation `rot`.
+    /// The inlined product is nalgebra's, bit for bit (NaN for NaN), on random matrices
+    /// with zeros of both signs, huge and tiny entries, infinities and NaNs, in both shapes
+    /// the test uses.
+    #[test]
+    fn the_product_is_nalgebras_bit_for_bit() {
+        let mut rng = Rng::new(5);
+        let entry = |rng: &mut Rng| match rng.below(12) {
+            0 => 0.0,
+            1 => -0.0,
+            2 => f64::INFINITY,
+            3 => f64::NEG_INFINITY,
+            4 if rng.below(4) == 0 => f64::NAN,
+            5 => (rng.unit() - 0.5) * 1e300,
+            6 => (rng.unit() - 0.5) * 1e-300,
+            _ => rng.unit() * 2.0 - 1.0,
+        };
+        let same = |x: f64, y: f64| x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan());
+        for _ in 0..20_000 {
+            let c = Matrix6::from_fn(|_, _| entry(&mut rng));
+            let a = Matrix6::from_fn(|_, _| entry(&mut rng));
+            let d = SMatrix::<f64, 6, 18>::from_fn(|_, _| entry(&mut rng));
+            let (p, q) = (product(&c, &a), c * a);
+            assert!(p.iter().zip(q.iter()).all(|(&x, &y)| same(x, y)), "{c} {a}");
+            let (p, q) = (product(&c, &d), c * d);
+            assert!(p.iter().zip(q.iter()).all(|(&x, &y)| same(x, y)), "{c} {d}");
+        }
+    }
+
     fn matrix(s: &Setup, p: &Vector3<f64>, rot: &nalgebra::Matrix3<f64>) -> Option<Matrix6<f64>> {
         Some(Pose::at(s, p, rot)?.augmented())
     }
