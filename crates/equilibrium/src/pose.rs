@@ -382,7 +382,8 @@ impl Pose {
     /// squares of M t̄ + w′ = 0) and the residual |M t̄ + w′| (scaled). `None` when M is
     /// rank deficient. For n_eff = 5 only, like [`Pose::g`].
     pub fn tensions(&self) -> Option<Balance> {
-        self.tensions_from(&self.m.qr())
+        let qr = self.m.qr();
+        self.tensions_from(&qr, &qr.q())
     }
 
     /// The unit null vector ν of Mᵀ (scaled): the free motion of the plate with the
@@ -393,21 +394,25 @@ impl Pose {
     }
 
     /// [`Pose::tensions`] and [`Pose::free_motion`] from one factorisation of M.
+    /// Q is formed once for both (it was formed twice, the same matrix: the same bits).
     pub fn tensions_and_motion(&self) -> Option<(Balance, Vector6<f64>)> {
         let qr = self.m.qr();
-        Some((self.tensions_from(&qr)?, Pose::motion_from(&qr.q())?))
+        let q = qr.q();
+        Some((self.tensions_from(&qr, &q)?, Pose::motion_from(&q)?))
     }
 
+    /// The balance from M's factorisation `qr` and its Q, `q`.
     fn tensions_from(
         &self,
         qr: &nalgebra::linalg::QR<f64, nalgebra::U6, nalgebra::U5>,
+        q: &SMatrix<f64, 6, 5>,
     ) -> Option<(Vector5<f64>, f64)> {
         let rr = qr.r();
         let scale = (0..5).map(|k| rr[(k, k)].abs()).fold(0.0, f64::max);
         if (0..5).any(|k| !(rr[(k, k)].abs() > 1e-12 * scale.max(1e-300))) {
             return None;
         }
-        let rhs = qr.q().transpose() * (-self.w);
+        let rhs = q.transpose() * (-self.w);
         let t = rr.solve_upper_triangular(&rhs)?;
         let res = (self.m * t + self.w).norm();
         t.iter().all(|x| x.is_finite()).then_some((t, res))
