@@ -147,16 +147,14 @@ impl FastSeidel {
     ) -> Result<bool, FeasibilityError> {
         #[cfg(target_arch = "x86_64")]
         #[allow(unsafe_code)]
-        if self.level == Level::Avx512 {
+        match self.level {
             // SAFETY: `level` is clamped to what this CPU runs (`with_level`).
-            return unsafe { self.counts8_avx512(p, tol, reuse, slot) };
+            Level::Avx512 => unsafe { self.counts8_avx512(p, tol, reuse, slot) },
+            // SAFETY: as above.
+            Level::Avx2 => unsafe { self.counts8_avx2(p, tol, reuse, slot) },
+            Level::Portable => self.counts8_body(p, tol, reuse, slot),
         }
-        #[cfg(target_arch = "x86_64")]
-        #[allow(unsafe_code)]
-        if self.level == Level::Avx2 {
-            // SAFETY: `level` is clamped to what this CPU runs (`with_level`).
-            return unsafe { self.counts8_avx2(p, tol, reuse, slot) };
-        }
+        #[cfg(not(target_arch = "x86_64"))]
         self.counts8_body(p, tol, reuse, slot)
     }
 

@@ -319,8 +319,14 @@ impl BlockScratch {
     ) -> Option<usize> {
         self.clock += 1;
         self.insert(eval, p, c, exits);
-        let mb = p * (self.nc + 1);
-        K::decides(&self.s[0], &self.m[mb], &self.l[p])
+        self.root_decision::<K>(p)
+    }
+
+    /// The pool entry of point `p` that decides the whole block (the root: prefix sums
+    /// zero, `s[0]`), if any.
+    #[inline(always)]
+    fn root_decision<K: Decide>(&self, p: usize) -> Option<usize> {
+        K::decides(&self.s[0], &self.m[p * (self.nc + 1)], &self.l[p])
     }
 }
 
@@ -716,11 +722,7 @@ impl Evaluator {
             sc.s[0] = [0.0; POOL];
             let mut found = false;
             // The pool entry that decides the whole block here, if any.
-            let mut root = if pool {
-                K::decides(&sc.s[0], &sc.m[mb], &sc.l[p])
-            } else {
-                None
-            };
+            let mut root = if pool { sc.root_decision::<K>(p) } else { None };
             if root.is_none() && pool && root_lp && !any_zero && b > 1 && none_before {
                 if let Some(c) = carried
                     && root_holds(&c, self, sc)

@@ -304,7 +304,8 @@ pub fn robot_units(robot: &Robot) -> Units {
 ///
 /// Units of one for every problem of the walk: [`Problem::units`] takes F from t_max and L
 /// from the largest moment entry over the problem's columns ("arm"), so it is one when the
-/// template's t_max rounds to the force unit 1 and that largest entry is 0 or in the range
+/// template's units are (its t_max rounds to the force unit 1; it has no columns) and that
+/// largest entry is 0 or in the range
 /// where [`length_unit`] is 1. It is at most 64 when every column's is; it is at least
 /// 1/64 when at every point some anchor of `always` has that much towards every exit (its
 /// column is in every problem there), or else when every column's own is 0 or in range.
@@ -334,7 +335,7 @@ fn prepared(
     finite
         && (held || each())
         && check_problem_fast(template).is_ok()
-        && pow2_near(template.t_max) == 1.0
+        && template.units().is_one()
         && tol.is_finite()
         && tol >= 0.0
 }
