@@ -91,8 +91,12 @@ pub struct Screen {
 /// The screen LP's rows in their natural order.
 pub const IDENTITY: [u8; 12] = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11];
 
-/// Certificates kept per arrangement.
-const POOL: usize = 16;
+/// Certificates kept per arrangement, the one that last held at the front. Four: a cell
+/// that none of them certifies seldom meets an older one that does, and every failed check
+/// is spent. Counted (instructions, one thread): with 16, 2.9 % more on a shard of the
+/// reduced equilibrium search and 4.8 % more in exact top-K evaluations; with 2 or 6,
+/// 0.2–1.5 % more than with 4.
+const POOL: usize = 4;
 /// Ids of the screen LP's box bounds (its rows are 0..12).
 const LO_ID: usize = 16;
 const HI_ID: usize = 24;

@@ -158,9 +158,6 @@ impl FastSeidel {
         self.counts8_body(p, tol, reuse, slot)
     }
 
-    /// [`FastSeidel::counts8`] compiled for AVX-512 (the elimination's and the 2-D LP's
-    /// arithmetic on wider vectors): the same operations in the same order, so the same
-    /// answers and certificates bit for bit.
     /// [`FastSeidel::counts8`] compiled for AVX2 (the CPUs without AVX-512): the same
     /// operations in the same order, so the same answers and certificates bit for bit. The
     /// certificate checks and the certificate construction are inlined into it
@@ -178,6 +175,9 @@ impl FastSeidel {
         self.counts8_body(p, tol, reuse, slot)
     }
 
+    /// [`FastSeidel::counts8`] compiled for AVX-512 (the elimination's and the 2-D LP's
+    /// arithmetic on wider vectors): the same operations in the same order, so the same
+    /// answers and certificates bit for bit.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f,avx512vl,avx512dq,avx512bw,avx512cd,avx2")]
     #[allow(unsafe_code)]
@@ -191,6 +191,7 @@ impl FastSeidel {
         self.counts8_body(p, tol, reuse, slot)
     }
 
+    /// The body of [`FastSeidel::counts8`], inlined into each of its compiled copies.
     #[inline(always)]
     fn counts8_body(
         &mut self,
