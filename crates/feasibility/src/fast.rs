@@ -78,8 +78,11 @@ pub struct FastSeidel {
     last_cert: Option<Certificate>,
 }
 
-/// Number of certificates kept for reuse.
-const NCERT: usize = 8;
+/// Number of certificates kept for reuse (the ring of the most recent ones, after the
+/// grid point's slot). Two: entries further back seldom hold where these and the slot failed
+/// (instructions, one thread, `--no-symmetry`: 8 entries cost 0.8 % more on `--shard 3/241`
+/// and on `--shard 0/48`; 1 or 3 come within 0.1 % of 2).
+const NCERT: usize = 2;
 
 /// Slots with per-slot certificates: beyond, `counts_at` is `counts` (keeps the memory per
 /// thread below 45 MB whatever the grid).
