@@ -33,7 +33,7 @@ workspace), whatever the number of shards, workers or threads.
   (all cores of the machine in one search) suits one single-threaded worker per machine.
   More search threads than a task's cores only oversubscribe them.
 - **Shard size.** In hybrid and platform modes a task starts with empty certificate pools
-  (16 certificates per grid point and thread); warming them up costs about 11 ms per shard
+  (24 certificates per grid point and thread); warming them up costs about 11 ms per shard
   on the default grid (measured: one-chunk shards cost +9.5 % CPU over one shard), so keep
   shards of ten chunks or more there. In equilibrium mode a chunk is minutes of work and
   one chunk per shard is fine.

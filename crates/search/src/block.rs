@@ -29,8 +29,11 @@ use cablespace_model::Arrangement;
 use nalgebra::{Vector3, Vector6};
 use std::sync::atomic::{AtomicU32, Ordering};
 
-/// Certificates kept per grid point.
-pub const POOL: usize = 16;
+/// Certificates kept per grid point. 24: against 16, 1.8 % fewer instructions
+/// (`--no-symmetry --shard 3/241 --threads 1`) and about 4 % less time on the full default
+/// search, for 14 MB more per thread on the default grid. 32 cost more than 24 again
+/// (6.263 against 6.224 G), 8 cost 16 % more than 16.
+pub const POOL: usize = 24;
 
 /// Largest memory the pools of one thread take: on huge grids, the grid points beyond it
 /// have no pool (every test there goes to the algorithm).
@@ -971,12 +974,16 @@ mod tests {
         let (mut hits, mut misses) = (0, 0);
         for _ in 0..200_000 {
             let (s, m, mut l) = (draw(&mut next), draw(&mut next), draw(&mut next));
+            // Half the draws with most lanes at or just below their sum (`s + m − l` zero or
+            // a rounding either side of it), a few left random; the other half with every
+            // lane at zero but a rare random one, so that many nodes are not decided
+            // whatever the number of lanes.
+            let quiet = next().is_multiple_of(2);
             for k in 0..POOL {
-                // Most lanes at or just below their sum (`s + m − l` zero or a rounding
-                // above it, so that many nodes are not decided), a few left random.
-                match next() % 24 {
+                match next() % if quiet { 128 } else { 24 } {
                     0 => {}
                     1..8 => l[k] = s[k] + m[k],
+                    _ if quiet => l[k] = s[k] + m[k],
                     _ => l[k] = (s[k] + m[k]) * (1.0 - f64::EPSILON) - f64::MIN_POSITIVE,
                 }
             }
