@@ -34,9 +34,9 @@ workspace), whatever the number of shards, workers or threads.
   More search threads than a task's cores only oversubscribe them.
 - **Shard size.** In hybrid and platform modes a task starts with empty certificate pools
   (24 certificates per grid point and thread); warming them up costs about 11 ms per shard
-  on the default grid (measured: one-chunk shards cost +9.5 % CPU over one shard), so keep
-  shards of ten chunks or more there. In equilibrium mode a chunk is minutes of work and
-  one chunk per shard is fine.
+  on the default grid (measured with pools of 16: one-chunk shards cost +9.5 % CPU over one
+  shard), so keep shards of ten chunks or more there. In equilibrium mode a chunk is minutes
+  of work and one chunk per shard is fine.
 - **Faults.** A task that raises (a solver with no verdict, a bad plan) re-raises its
   exception here, with its own type (``ConfigError``, ``ValueError``, ``RuntimeError``),
   not a wrapper. A shard whose workers keep dying is given up by Dask after
