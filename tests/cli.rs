@@ -123,6 +123,42 @@ fn bad_arguments_exit_2_with_a_clear_message() {
         &["count", "--set", "wrist.moment_tolerance=-1.0"],
         "wrist.moment_tolerance",
     );
+    // Extreme magnitudes are refused with the value the config holds (no ∞ from squaring,
+    // no zero from underflow).
+    for (set, key, value) in [
+        (
+            "platform.center_of_mass=[1e200,0.0,0.0]",
+            "platform.center_of_mass",
+            "1e200",
+        ),
+        (
+            "exit[0].position=[1e200,0.0,3.9]",
+            "exit[0].position",
+            "1e200",
+        ),
+        (
+            "anchor[0].position=[0.0,1e300,0.0]",
+            "anchor[0].position",
+            "1e300",
+        ),
+        (
+            "wrist.external_moment=[1e300,0.0,0.0]",
+            "wrist.external_moment",
+            "1e300",
+        ),
+        (
+            "gravity=[0.0,0.0,-1e-300]",
+            "cables.tension_max",
+            "weight 1.87",
+        ),
+        ("frame.max=[1e200,1.75,4.0]", "frame.max", "e200"),
+    ] {
+        let o = cablespace(&["count", "--set", set]);
+        assert_eq!(o.status.code(), Some(2), "{set}: {}", stderr(&o));
+        let e = stderr(&o);
+        assert!(e.contains(key) && e.contains(value), "{set}: {e}");
+        assert!(!e.contains("inf") && !e.contains("panicked"), "{set}: {e}");
+    }
     assert_input_error(&["count", "--set", "novalue"], "KEY=VALUE");
     assert_input_error(
         &["count", "--config", "/nonexistent/robot.toml"],

@@ -605,11 +605,23 @@ pub mod ranges {
     pub const MOMENT_OVER_TMAX_D: f64 = 1e4;
 }
 
+/// The Euclidean length of `v` without overflow or underflow in its squares (a plain
+/// `norm()` of `[1e200, 0, 0]` is ∞, of `[0, 0, 1e-300]` zero): the range checks then name
+/// the value the config holds.
+fn length(v: &Vector3<f64>) -> f64 {
+    let s = v.amax();
+    if s == 0.0 || !s.is_finite() {
+        s
+    } else {
+        s * (v / s).norm()
+    }
+}
+
 /// Refuses a robot outside the supported ranges ([`ranges`]), naming the key and the range.
 fn check_supported_ranges(ct: &ConfigText, r: &Robot) -> Result<(), ConfigError> {
     use ranges::*;
     let e = |key: &str, msg: String| Err(ct.error(key, msg));
-    let g = r.gravity.norm();
+    let g = length(&r.gravity);
     if g == 0.0 {
         return e(
             "gravity",
@@ -645,7 +657,7 @@ fn check_supported_ranges(ct: &ConfigText, r: &Robot) -> Result<(), ConfigError>
             ),
         );
     }
-    let d = (r.frame_max - r.frame_min).norm();
+    let d = length(&(r.frame_max - r.frame_min));
     if !(FRAME_DIAGONAL_MIN..=FRAME_DIAGONAL_MAX).contains(&d) {
         return e(
             "frame.max",
@@ -658,7 +670,7 @@ fn check_supported_ranges(ct: &ConfigText, r: &Robot) -> Result<(), ConfigError>
     let centre = 0.5 * (r.frame_max + r.frame_min);
     let far = FAR_OVER_D * d;
     let near = |key: &str, x: &Vector3<f64>| {
-        let dist = (x - centre).norm();
+        let dist = length(&(x - centre));
         if dist > far {
             e(
                 key,
@@ -692,10 +704,10 @@ fn check_supported_ranges(ct: &ConfigText, r: &Robot) -> Result<(), ConfigError>
         within_d(
             &format!("anchor[{k}].position"),
             "the anchor's distance to the plate centre",
-            a.position.norm(),
+            length(&a.position),
         )?;
     }
-    within_d("platform.center_of_mass", "|c|", r.center_of_mass.norm())?;
+    within_d("platform.center_of_mass", "|c|", length(&r.center_of_mass))?;
     let w = &r.wrist;
     for (key, v) in [
         ("wrist.sphere_radius", w.sphere_radius),
@@ -715,7 +727,7 @@ fn check_supported_ranges(ct: &ConfigText, r: &Robot) -> Result<(), ConfigError>
     }
     let mmax = MOMENT_OVER_TMAX_D * t_max * d;
     for (key, v) in [
-        ("wrist.external_moment", w.external_moment.norm()),
+        ("wrist.external_moment", length(&w.external_moment)),
         ("wrist.moment_tolerance", w.moment_tolerance),
     ] {
         if v > mmax {
