@@ -129,12 +129,13 @@ pub struct EvalArgs {
     pub tol: f64,
 }
 
-/// The output format of `workspace`.
+/// The output format of `workspace` and `trajectory` (each command's `--format` help says
+/// what its rows hold).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum Format {
-    /// `x,y,z,feasible,margin`, one row per grid point.
+    /// Comma-separated values with a header row.
     Csv,
-    /// One JSON object with the points.
+    /// One JSON object.
     Json,
 }
 
@@ -170,7 +171,9 @@ enum Command {
         config: ConfigArgs,
         #[command(flatten)]
         eval: EvalArgs,
-        /// Output format: csv (header x,y,z,feasible,margin) or json.
+        /// Output format: csv (one row per grid point; header x,y,z,feasible,margin, and in
+        /// equilibrium mode x,y,z,feasible,margin,tilt_deg,rot_x,rot_y,rot_z then the tensions
+        /// and the curvature) or json (the same fields).
         #[arg(long, value_enum, default_value_t = Format::Csv)]
         format: Format,
         /// Write to FILE (atomically) instead of stdout.

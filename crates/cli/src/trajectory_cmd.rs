@@ -32,7 +32,9 @@ pub struct TrajectoryArgs {
     /// Samples per second.
     #[arg(long, value_name = "HZ", default_value_t = 100.0)]
     rate: f64,
-    /// Output format: csv or json.
+    /// Output format: csv (one row per sample: t, the commanded position and wheel angles, the
+    /// winch lengths, then the settled pose, its tilt, tensions, stability and status; see
+    /// --level for the level-plate columns) or json (the same fields).
     #[arg(long, value_enum, default_value_t = Format::Csv)]
     format: Format,
     /// Write to FILE (atomically) instead of stdout.
