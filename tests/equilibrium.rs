@@ -256,10 +256,32 @@ fn trajectory_columns_summary_mcap_and_bad_input() {
         "start = [0.0, 0.0, 1.0]\n[[segment]]\nduration = -1.0\nto = [0.0, 0.0, 1.0]\n",
     )
     .unwrap();
+    // A day-long segment at 100 Hz: 8.6 million samples, refused before any solve (no
+    // allocation of them all).
+    let long = dir.path().join("long.toml");
+    std::fs::write(
+        &long,
+        "start = [0.0, 0.0, 1.0]\n[[segment]]\nduration = 86400.0\nto = [0.1, 0.0, 1.0]\n",
+    )
+    .unwrap();
     for (args, needle) in [
         (
             vec!["trajectory", "0", "--file", bad.to_str().unwrap()],
             "segment[0].duration",
+        ),
+        (
+            vec!["trajectory", "0", "--file", long.to_str().unwrap()],
+            "--rate: 86400 s at 100 Hz: more than the supported 1000000 samples",
+        ),
+        (
+            vec![
+                "trajectory",
+                "0",
+                "--file",
+                long.to_str().unwrap(),
+                "--level",
+            ],
+            "--rate: 86400 s at 100 Hz",
         ),
         (
             vec!["trajectory", "0", "--builtin", "paper-t9"],

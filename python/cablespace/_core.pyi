@@ -180,7 +180,8 @@ class Robot:
         rate: float = 100.0,
     ) -> TrajectoryResult:
         """Commands and settled poses of arrangement ``id`` along a built-in or file
-        trajectory, sampled at ``rate`` Hz."""
+        trajectory, sampled at ``rate`` Hz (at most 10**6 samples in all, else
+        ``ValueError``)."""
 
     def search(
         self,

@@ -99,6 +99,11 @@ def test_trajectory_from_a_file_and_its_plot(robot: Robot, tmp_path: "os.PathLik
     f = pathlib.Path(tmp_path) / "t.toml"
     f.write_text("start = [0.0, 0.0, 1.6]\n[[segment]]\nduration = 1.0\nto = [0.0, 0.0, 1.6]\n")
     res = robot.trajectory(1207608, file=f, rate=5.0)
+    # A day at 100 Hz is more samples than a run keeps in memory: refused, naming the rate.
+    day = pathlib.Path(tmp_path) / "day.toml"
+    day.write_text("start = [0.0, 0.0, 1.6]\n[[segment]]\nduration = 86400.0\nto = [0.0, 0.0, 1.6]\n")
+    with pytest.raises(ValueError, match="rate: 86400 s at 100 Hz"):
+        robot.trajectory(1207608, file=day, rate=100.0)
     # At (0, 0, 1.6) the level pose is unstable: the plate rests about 65° away.
     assert abs(res.tilt[0] - 65.0) < 2.0
     pytest.importorskip("matplotlib")

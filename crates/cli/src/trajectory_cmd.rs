@@ -29,7 +29,7 @@ pub struct TrajectoryArgs {
     /// A built-in trajectory: paper-t1, paper-t2 or paper-t3.
     #[arg(long, value_name = "NAME")]
     builtin: Option<String>,
-    /// Samples per second.
+    /// Samples per second (at most 10⁶ samples over the whole trajectory).
     #[arg(long, value_name = "HZ", default_value_t = 100.0)]
     rate: f64,
     /// Output format: csv (one row per sample: t, the commanded position and wheel angles, the
@@ -84,6 +84,9 @@ pub fn run(a: &TrajectoryArgs) -> CmdResult {
         (None, Some(name)) => Trajectory::builtin(name, &robot).map_err(Failure::input)?,
         (None, None) => return Err(Failure::input("--file or --builtin is required")),
     };
+    // Refused before any solve: a rate × duration beyond MAX_SAMPLES would not fit in memory.
+    traj.sample_times(a.rate)
+        .map_err(|e| Failure::input(format!("--rate: {e}")))?;
     let arr = robot.arrangement(id).map_err(Failure::input)?;
     if a.level {
         return level(a, &robot, &arr, &traj);
@@ -223,7 +226,9 @@ fn level(
         cablespace_feasibility::DEFAULT_TOL,
     );
     let setup = cablespace_equilibrium::Setup::new(robot, arr).ok();
-    let times = traj.sample_times(a.rate);
+    let times = traj
+        .sample_times(a.rate)
+        .map_err(|e| Failure::input(format!("--rate: {e}")))?;
     let mut s = String::with_capacity(times.len() * 300);
     push_command_header(&mut s, &names);
     for c in &names {

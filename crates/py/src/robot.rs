@@ -455,9 +455,9 @@ impl PyRobot {
 
     /// Drives arrangement ``id`` along a trajectory (docs/model.md §10): ``builtin`` (one of
     /// ``"paper-t1"``, ``"paper-t2"``, ``"paper-t3"``) or ``file`` (a TOML trajectory),
-    /// sampled at ``rate`` Hz. Returns the commands (wheel angles, winch lengths for a level
-    /// plate) and the pose the plate settles to under them, its tilt, tensions and
-    /// stability. Runs with the GIL released.
+    /// sampled at ``rate`` Hz (at most 10⁶ samples in all, else ``ValueError``). Returns the
+    /// commands (wheel angles, winch lengths for a level plate) and the pose the plate
+    /// settles to under them, its tilt, tensions and stability. Runs with the GIL released.
     #[pyo3(signature = (id, *, builtin = None, file = None, rate = 100.0))]
     fn trajectory(
         &self,

@@ -139,6 +139,8 @@ pub fn trajectory(
             ));
         }
     };
+    traj.sample_times(rate)
+        .map_err(|e| Error::value(format!("rate: {e}")))?;
     let r2 = Arc::clone(&r);
     let t2 = traj.clone();
     let rows = py

@@ -6,6 +6,10 @@ use cablespace_model::{ConfigError, Robot, config::ConfigText};
 use nalgebra::Vector3;
 use serde::Deserialize;
 
+/// Most samples one run takes (a settled pose each, kept in memory): 10⁶, e.g. 10,000 s at
+/// 100 Hz.
+pub const MAX_SAMPLES: usize = 1_000_000;
+
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawTrajectory {
@@ -169,14 +173,23 @@ impl Trajectory {
     }
 
     /// The sample times at `rate` Hz: 0, 1/rate, …, and the end when it falls between.
-    pub fn sample_times(&self, rate: f64) -> Vec<f64> {
+    /// Refused (naming the rate and the duration) beyond [`MAX_SAMPLES`], or for a rate that
+    /// is not a positive finite number.
+    pub fn sample_times(&self, rate: f64) -> Result<Vec<f64>, String> {
         let duration = self.duration();
-        let n = (duration * rate).floor() as usize;
+        let count = (duration * rate).floor();
+        if !(rate.is_finite() && rate > 0.0 && count < MAX_SAMPLES as f64) {
+            return Err(format!(
+                "{duration} s at {rate} Hz: more than the supported {MAX_SAMPLES} samples \
+                 (lower the rate or shorten the segments' durations)"
+            ));
+        }
+        let n = count as usize;
         let mut times: Vec<f64> = (0..=n).map(|k| k as f64 / rate).collect();
         if duration - times[n] > 1e-9 {
             times.push(duration);
         }
-        times
+        Ok(times)
     }
 
     /// The commanded state at time `t` (clamped to the trajectory): plate position, and

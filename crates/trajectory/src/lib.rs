@@ -16,6 +16,6 @@ pub mod file;
 pub mod run;
 pub mod settle;
 
-pub use file::{BUILTINS, Trajectory};
+pub use file::{BUILTINS, MAX_SAMPLES, Trajectory};
 pub use run::{Row, run, wheel_angles, winch_lengths};
 pub use settle::{Settled, Settler, Status};

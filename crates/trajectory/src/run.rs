@@ -72,7 +72,9 @@ pub fn run(
             s.n_eff, robot.singles
         )));
     }
-    let times = traj.sample_times(rate);
+    let times = traj
+        .sample_times(rate)
+        .map_err(EquilibriumError::Unsupported)?;
     let mut rows = Vec::with_capacity(times.len());
     let mut prev: Option<(Vector3<f64>, nalgebra::Matrix3<f64>)> = None;
     for t in times {
