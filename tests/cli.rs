@@ -168,6 +168,12 @@ fn bad_arguments_exit_2_with_a_clear_message() {
     assert_input_error(&["search", "--shard", "3/2"], "--shard");
     assert_input_error(&["search", "--shard", "x"], "--shard");
     assert_input_error(&["search", "--threads", "0"], "--threads");
+    // Each search thread holds its own certificate pools: 100,000 of them would exhaust the
+    // memory (and took minutes to start).
+    assert_input_error(
+        &["search", "--threads", "100000"],
+        "--threads: 100000 threads are more than this machine can use",
+    );
     assert_input_error(
         &["search", "--checkpoint-every", "1e300"],
         "--checkpoint-every",

@@ -121,6 +121,9 @@ def test_search_bad_arguments(robot: cablespace.Robot) -> None:
         robot.search(top=0)
     with pytest.raises(ValueError, match="threads"):
         robot.search(threads=0)
+    # Thousands of threads would each hold their own certificate pools: refused up front.
+    with pytest.raises(ValueError, match="threads: 100000 threads are more than this machine"):
+        robot.search(threads=100000)
     with pytest.raises(ConfigError) as e:
         robot.search(single_candidates=["R1", "nope"])
     assert e.value.key.startswith("cables.single_candidates")

@@ -31,7 +31,8 @@ pub struct SearchArgs {
     /// Results directory.
     #[arg(long, short = 'o', value_name = "DIR", default_value = "results")]
     pub out: PathBuf,
-    /// Worker threads (default: all cores). Results do not depend on it.
+    /// Worker threads (default: all cores; at most 4 per core, or 16 on smaller machines).
+    /// Results do not depend on it.
     #[arg(long, value_name = "N", value_parser = settings::parse_positive)]
     pub threads: Option<usize>,
     /// Evaluate a deterministic 1/N of the arrangements (I from 0 to N−1); combine the N

@@ -77,6 +77,13 @@ pub fn positive(name: &str, v: Option<i64>) -> Result<Option<usize>> {
         .transpose()
 }
 
+/// `threads`: a positive count up to [`settings::max_threads`].
+pub fn threads(v: Option<i64>) -> Result<Option<usize>> {
+    positive("threads", v)?
+        .map(|n| settings::check_threads(n).map_err(|e| Error::value(format!("threads: {e}"))))
+        .transpose()
+}
+
 /// A TOML string literal.
 pub fn toml_string(s: &str) -> String {
     let mut out = String::with_capacity(s.len() + 2);

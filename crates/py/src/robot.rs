@@ -384,8 +384,9 @@ impl PyRobot {
     /// without files). ``top``: keep the K best (exact, with pruning); ``mode``,
     /// ``divisions``: as in ``workspace``; ``single_candidates``: anchor names replacing
     /// ``cables.single_candidates`` (the paper's reduced run: ``["R1", "R6", "R11"]``);
-    /// ``threads``: worker threads (default all cores); ``progress``: called as
-    /// ``progress(done, total)`` about every 100 ms on the calling thread.
+    /// ``threads``: worker threads (default all cores; at most 4 per core, or 16);
+    /// ``progress``: called as ``progress(done, total)`` about every 100 ms on the calling
+    /// thread.
     ///
     /// Runs with the GIL released. Ctrl-C (or an exception raised by ``progress``) stops
     /// the search within about a second and is re-raised.
@@ -409,7 +410,7 @@ impl PyRobot {
         let args = self
             .search_args(top, mode, divisions, single_candidates, algorithm, tol)?
             .with_symmetry(symmetry);
-        let threads = convert::positive("threads", threads)?;
+        let threads = convert::threads(threads)?;
         check_progress(progress.as_ref())?;
         crate::search::search(py, args, threads, progress.map(Bound::unbind))
     }

@@ -498,7 +498,7 @@ impl PySearchPlan {
         progress: Option<Bound<'_, PyAny>>,
     ) -> Result<PyShardResult> {
         let shard = shard(index, count)?;
-        let threads = crate::convert::positive("threads", threads)?;
+        let threads = crate::convert::threads(threads)?;
         check_progress(progress.as_ref())?;
         self.search_shard(py, shard, threads, progress.map(Bound::unbind))
     }

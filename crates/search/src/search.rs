@@ -470,8 +470,9 @@ pub fn run(
     if opts.top == Some(0) {
         return Err(SearchError::Options("--top must be at least 1".into()));
     }
-    if opts.threads == Some(0) {
-        return Err(SearchError::Options("threads must be at least 1".into()));
+    if let Some(n) = opts.threads {
+        crate::settings::check_threads(n)
+            .map_err(|m| SearchError::Options(format!("threads: {m}")))?;
     }
     let threads = opts
         .threads

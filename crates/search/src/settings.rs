@@ -137,6 +137,33 @@ pub fn check_positive(k: i64) -> Result<usize, String> {
     usize::try_from(k).map_err(|_| format!("{k} is too large"))
 }
 
+/// Most worker threads a run accepts: four per core of this machine, and at least 16. Each
+/// search thread keeps its own certificate pools (about 80 MB on the default grid, up to
+/// 256 MB on huge ones), so thousands of threads would exhaust the memory, and threads
+/// beyond the cores add no speed.
+pub fn max_threads() -> usize {
+    std::thread::available_parallelism()
+        .map_or(1, |n| n.get())
+        .saturating_mul(4)
+        .max(16)
+}
+
+/// Checks a thread count: 1 to [`max_threads`].
+pub fn check_threads(n: usize) -> Result<usize, String> {
+    let max = max_threads();
+    if n == 0 {
+        Err("must be a positive integer, got 0".into())
+    } else if n > max {
+        Err(format!(
+            "{n} threads are more than this machine can use: at most {max} (4 per core, at \
+             least 16); each search thread keeps its own certificate pools, about 80 MB on the \
+             default grid"
+        ))
+    } else {
+        Ok(n)
+    }
+}
+
 /// A shard `I/N`, 0 ≤ I < N.
 pub fn parse_shard(s: &str) -> Result<Shard, String> {
     s.parse()
@@ -213,7 +240,11 @@ impl Requested {
             )),
             v => Ok(v),
         };
-        let threads = positive(Setting::Threads, self.threads)?;
+        let threads = self
+            .threads
+            .map(check_threads)
+            .transpose()
+            .map_err(|m| SettingError::new(Setting::Threads, m))?;
         let top = positive(Setting::Top, self.top)?;
         let shard = check_shard(self.shard.unwrap_or_default())
             .map_err(|m| SettingError::new(Setting::Shard, m))?;
