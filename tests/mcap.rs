@@ -133,3 +133,33 @@ fn search_scenes_walk_down_the_ranking() {
         assert_eq!(m.value["rank"].as_u64(), Some(k as u64 + 1));
     }
 }
+
+/// A `--mcap` path that cannot be written is refused before the search runs: no results
+/// directory, no temporary file left behind.
+#[test]
+fn an_unwritable_scene_path_is_refused_before_the_search() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    for (mcap, needle) in [
+        (
+            dir.path().join("missing").join("x.mcap"),
+            "--mcap: cannot create",
+        ),
+        (dir.path().to_path_buf(), "is a directory"),
+    ] {
+        let mut args = vec!["search", "--divisions", "1"];
+        args.extend_from_slice(SMALL);
+        args.extend([
+            "--mcap",
+            mcap.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        let o = cablespace(&args);
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        assert!(stderr(&o).contains(needle), "{}", stderr(&o));
+        assert!(!out.exists(), "the search ran");
+    }
+    let left: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
+    assert!(left.is_empty(), "{left:?}");
+}

@@ -467,6 +467,9 @@ pub fn search(a: &SearchArgs) -> CmdResult {
             ..Requested::default()
         },
     )?;
+    if let Some(path) = &a.mcap {
+        crate::mcap_out::check_writable(path)?;
+    }
     let eval = Evaluator::new(&robot, mode, &grid, tol);
     let symmetry = Arc::new(Symmetry::detect(&robot, mode, &grid));
     let used = (!a.no_symmetry && symmetry.order() > 1).then(|| symmetry.clone());

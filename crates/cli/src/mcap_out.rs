@@ -116,6 +116,21 @@ pub fn write_workspace_scene(
 
 /// `search --mcap`: one scene per ranked arrangement at log time = rank (s), and the ranking
 /// rows on `/ranking`.
+/// Checks before a search that `--mcap PATH` can be written (its directory exists and is
+/// writable), by creating and removing the temporary file the scene would be written to: a
+/// bad path is then refused before the search runs, not after.
+pub fn check_writable(path: &Path) -> Result<(), Failure> {
+    if path.is_dir() {
+        return Err(Failure::input(format!(
+            "--mcap: {} is a directory",
+            path.display()
+        )));
+    }
+    cablespace_output::atomic::AtomicFile::create(path)
+        .map(drop)
+        .map_err(|e| Failure::input(format!("--mcap: {e}")))
+}
+
 pub fn write_search_scenes(
     path: &Path,
     eval: &Evaluator,
