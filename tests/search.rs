@@ -111,6 +111,78 @@ fn merged_shards_equal_one_run() {
     ]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("missing shards: 1/3"), "{}", stderr(&o));
+    // A shard's ranking that does not fit its summary is refused, nothing written: cut short
+    // (a truncated copy), a row out of order, N_S or R_S beyond the grid, an id another
+    // shard ranks, a first row that is not the summary's best.
+    let text = read(dirs[1].join("ranking.csv"));
+    let lines: Vec<&str> = text.lines().collect();
+    let edit = |i: usize, f: &dyn Fn(&[&str]) -> String| {
+        let mut l = lines.clone();
+        let row: Vec<&str> = l[i].split(',').collect();
+        let new = f(&row);
+        l[i] = &new;
+        l.join("\n") + "\n"
+    };
+    let other_id = read(dirs[0].join("ranking.csv"))
+        .lines()
+        .nth(5)
+        .unwrap()
+        .split(',')
+        .nth(1)
+        .unwrap()
+        .to_string();
+    let bad: Vec<(String, &str)> = vec![
+        (
+            lines[..lines.len() - 1].join("\n") + "\n",
+            "a truncated copy?",
+        ),
+        (
+            edit(3, &|r| {
+                format!("{},{},{},{},{},{}", r[0], r[1], r[2], r[3], 1331, r[5])
+            }),
+            "do not fit the grid",
+        ),
+        (
+            edit(3, &|r| {
+                format!("{},{},{},{},{},0.5", r[0], r[1], r[2], r[3], r[4])
+            }),
+            "do not fit the grid",
+        ),
+        (
+            edit(2, &|r| {
+                format!("{},{},{},{},{},{}", r[0], other_id, r[2], r[3], r[4], r[5])
+            }),
+            "line 3:",
+        ),
+        (
+            edit(1, &|r| {
+                format!(
+                    "{},{},{},{},{},{}",
+                    r[0], r[1], r[2], "A1 A2 A3 A4 A5 A6 A7 A8", r[4], r[5]
+                )
+            }),
+            "best arrangement",
+        ),
+    ];
+    for (k, (text, needle)) in bad.iter().enumerate() {
+        let d = tmp.path().join(format!("bad{k}"));
+        std::fs::create_dir(&d).unwrap();
+        for f in ["summary.json", "best_workspace.csv"] {
+            std::fs::copy(dirs[1].join(f), d.join(f)).unwrap();
+        }
+        std::fs::write(d.join("ranking.csv"), text).unwrap();
+        let out = tmp.path().join(format!("out{k}"));
+        let o = cablespace(&[
+            "merge",
+            out.to_str().unwrap(),
+            dirs[0].to_str().unwrap(),
+            d.to_str().unwrap(),
+            dirs[2].to_str().unwrap(),
+        ]);
+        assert_eq!(o.status.code(), Some(2), "case {k}: {}", stderr(&o));
+        assert!(stderr(&o).contains(needle), "case {k}: {}", stderr(&o));
+        assert!(!out.join("ranking.csv").exists(), "case {k}");
+    }
 }
 
 #[test]

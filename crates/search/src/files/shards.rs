@@ -84,31 +84,91 @@ pub fn merge(out: &Path, dirs: &[PathBuf]) -> Result<Summary, FilesError> {
         _ => RANKING_HEADER,
     };
     let fields = if header == RANKING_HEADER { 6 } else { 7 };
+    // Every shard's rows are checked against its summary before anything is written: a
+    // truncated copy, a row edited by hand or a shard's file from another run is refused
+    // rather than merged into a wrong ranking.
+    let total = summaries[0].counts.arrangements_total;
+    let mut seen = vec![false; usize::try_from(total).unwrap_or(0)];
     for (i, text) in texts.iter().enumerate() {
         let path = dirs[i].join(RANKING);
+        let summary = &summaries[i];
+        let points = summary.grid.points as u64;
+        let corrupt = |reason: String| FilesError::Corrupt {
+            path: path.clone(),
+            reason,
+        };
         let mut lines = text.lines();
         if lines.next() != Some(header) {
-            return Err(FilesError::Corrupt {
-                path,
-                reason: format!("first line is not `{header}`"),
-            });
+            return Err(corrupt(format!("first line is not `{header}`")));
         }
+        let mut prev: Option<(u32, u64)> = None;
+        let mut count = 0u64;
         for (k, l) in lines.enumerate() {
-            let bad = || FilesError::Corrupt {
-                path: path.clone(),
-                reason: format!("line {}: malformed row", k + 2),
-            };
+            let line = k + 2;
+            let bad = || corrupt(format!("line {line}: malformed row"));
             let f: Vec<&str> = l.split(',').collect();
             if f.len() != fields {
                 return Err(bad());
             }
+            let rank: u64 = f[0].parse().map_err(|_| bad())?;
+            let id: u64 = f[1].parse().map_err(|_| bad())?;
+            let n: u32 = f[4].parse().map_err(|_| bad())?;
+            let ratio: f64 = f[5].parse().map_err(|_| bad())?;
+            if rank != k as u64 + 1 {
+                return Err(corrupt(format!(
+                    "line {line}: rank {rank}, expected {}",
+                    k + 1
+                )));
+            }
+            if u64::from(n) > points || ratio != f64::from(n) / points as f64 {
+                return Err(corrupt(format!(
+                    "line {line}: N_S = {n} and R_S = {} do not fit the grid's {points} points",
+                    f[5]
+                )));
+            }
+            if prev.is_some_and(|p| crate::merge::rank_order(p, (n, id)).is_ge()) {
+                return Err(corrupt(format!(
+                    "line {line}: rows out of the ranking order"
+                )));
+            }
+            prev = Some((n, id));
+            match seen.get_mut(id as usize) {
+                None => {
+                    return Err(corrupt(format!(
+                        "line {line}: id {id} is out of range (the search has {total} arrangements)"
+                    )));
+                }
+                Some(true) => {
+                    return Err(corrupt(format!(
+                        "line {line}: arrangement {id} is ranked by another shard too"
+                    )));
+                }
+                Some(s) => *s = true,
+            }
+            if k == 0 {
+                let b = summary.best.as_ref();
+                let fits = b.is_some_and(|b| {
+                    b.id == id
+                        && b.n_feasible == n
+                        && f[2] == b.singles.join(" ")
+                        && f[3] == b.exits.join(" ")
+                });
+                if !fits {
+                    return Err(corrupt(format!(
+                        "line {line}: the first row does not match the best arrangement of {}",
+                        dirs[i].join(SUMMARY).display()
+                    )));
+                }
+            }
+            count += 1;
             let rest = &l[f[0].len() + 1..];
-            rows.push((
-                f[4].parse().map_err(|_| bad())?,
-                f[1].parse().map_err(|_| bad())?,
-                i,
-                rest,
-            ));
+            rows.push((n, id, i, rest));
+        }
+        if count != summary.counts.ranked {
+            return Err(corrupt(format!(
+                "{count} rows, but its {SUMMARY} ranks {} (a truncated copy?)",
+                summary.counts.ranked
+            )));
         }
     }
     let top = summaries[0].top;
