@@ -179,6 +179,10 @@ fn bad_arguments_exit_2_with_a_clear_message() {
         "--checkpoint-every",
     );
     assert_input_error(&["search", "--checkpoint-every=-1"], "--checkpoint-every");
+    assert_input_error(&["bench", "equilibrium", "--samples", "0"], "--samples");
+    assert_input_error(&["bench", "equilibrium", "--cases", "0"], "--cases");
+    assert_input_error(&["bench", "agreement", "--cases", "0"], "--cases");
+    assert_input_error(&["bench", "feasibility", "--samples", "0"], "--samples");
     assert_input_error(&["frobnicate"], "unrecognized subcommand");
 }
 

@@ -20,6 +20,13 @@ fn median(v: &mut [f64]) -> f64 {
 /// order) for the fast solver and `samples / 100` for the reference, then `cases` agreement
 /// cases on all cores.
 pub fn run(args: &ConfigArgs, samples: usize, cases: u64, seed: u64, json: bool) -> CmdResult {
+    // A median of no samples is no figure, and "agreement on 0 cases: passed" is no check.
+    if samples == 0 {
+        return Err(Failure::input("--samples: must be at least 1"));
+    }
+    if cases == 0 {
+        return Err(Failure::input("--cases: must be at least 1"));
+    }
     let robot = load_robot(args)?;
     let arr0 = robot.arrangement(0).map_err(Failure::input)?;
     Setup::new(&robot, &arr0).map_err(|e| Failure::input(e.to_string()))?;
