@@ -114,8 +114,6 @@ pub fn write_workspace_scene(
         .map_err(|e| Failure::runtime(format!("--mcap: {e}")))
 }
 
-/// `search --mcap`: one scene per ranked arrangement at log time = rank (s), and the ranking
-/// rows on `/ranking`.
 /// Checks before a search that `--mcap PATH` can be written (its directory exists and is
 /// writable), by creating and removing the temporary file the scene would be written to: a
 /// bad path is then refused before the search runs, not after.
@@ -131,6 +129,8 @@ pub fn check_writable(path: &Path) -> Result<(), Failure> {
         .map_err(|e| Failure::input(format!("--mcap: {e}")))
 }
 
+/// `search --mcap`: one scene per ranked arrangement at log time = rank (s), and the ranking
+/// rows on `/ranking`.
 pub fn write_search_scenes(
     path: &Path,
     eval: &Evaluator,
