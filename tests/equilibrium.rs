@@ -25,6 +25,7 @@ fn workspace_has_the_tilt_columns_and_never_nan() {
         "3",
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("; tilt θ* mean "), "{}", stderr(&o));
     let text = String::from_utf8(o.stdout).unwrap();
     let mut lines = text.lines();
     let header = lines.next().unwrap();
@@ -75,6 +76,22 @@ fn workspace_has_the_tilt_columns_and_never_nan() {
     let v: serde_json::Value = serde_json::from_slice(&j.stdout).unwrap();
     assert_eq!(v["points"].as_array().unwrap().len(), 8);
     assert_eq!(v["mode"], "equilibrium");
+    // Without a feasible point there is no tilt to average: the summary says so (it said
+    // "mean 0.00°").
+    let none = cablespace(&[
+        "workspace",
+        "0",
+        "--mode",
+        "equilibrium",
+        "--divisions",
+        "1",
+    ]);
+    assert!(none.status.success(), "{}", stderr(&none));
+    assert!(
+        stderr(&none).contains("N_S = 0, R_S = 0.0000; no feasible point, so no tilt θ*"),
+        "{}",
+        stderr(&none)
+    );
 }
 
 #[test]

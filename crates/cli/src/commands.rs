@@ -407,14 +407,16 @@ fn tilt_workspace(
         .flatten()
         .map(|e| e.tilt.to_degrees())
         .collect();
-    let mean = if tilts.is_empty() {
-        0.0
+    // No feasible point: no tilt to average (the ranking leaves `mean_tilt_deg` empty).
+    let tilt = if tilts.is_empty() {
+        "no feasible point, so no tilt θ*".to_string()
     } else {
-        tilts.iter().sum::<f64>() / tilts.len() as f64
+        let mean = tilts.iter().sum::<f64>() / tilts.len() as f64;
+        let max = tilts.iter().copied().fold(0.0, f64::max);
+        format!("tilt θ* mean {mean:.2}°, max {max:.2}°")
     };
-    let max = tilts.iter().copied().fold(0.0, f64::max);
     eprintln!(
-        "arrangement {id}, mode equilibrium (θ_max = {}°), {} points: N_S = {}, R_S = {:.4}; tilt θ* mean {mean:.2}°, max {max:.2}°",
+        "arrangement {id}, mode equilibrium (θ_max = {}°), {} points: N_S = {}, R_S = {:.4}; {tilt}",
         robot.workspace.tilt_max_deg,
         ws.points.len(),
         ws.n_feasible(),
