@@ -114,6 +114,14 @@ def test_wrench_matrix_bad_points(robot: cablespace.Robot) -> None:
         robot.wrench_matrix(0, p)
     with pytest.raises(ValueError, match="zero length"):
         robot.problem(0, p)
+    # Far outside the frame the lengths' squares overflow: refused as out of range, not
+    # reported as a zero-length cable.
+    for far in ([1e300, 0.0, 1.0], [0.0, 100.0, 1.0]):
+        with pytest.raises(ValueError, match="point: .* from the frame's centre; the supported range"):
+            robot.problem(0, far)
+        with pytest.raises(ValueError, match="point: .* from the frame's centre"):
+            robot.wrench_matrix(0, far)
+    robot.problem(0, [0.0, 30.0, 1.0])  # within 10 frame diagonals (66.5 m): answered
 
 
 def test_search_bad_arguments(robot: cablespace.Robot) -> None:

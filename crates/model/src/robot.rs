@@ -490,6 +490,26 @@ impl Robot {
         Ok(robot)
     }
 
+    /// Whether a plate position `p` (F0) lies in the supported range: within
+    /// [`ranges::FAR_OVER_D`] frame diagonals of the frame's centre, as the exits and the
+    /// grid box must (farther, the cable lengths lose their digits, and their squares
+    /// overflow). `Err` says where the point is and the range.
+    pub fn check_point(&self, p: &Vector3<f64>) -> Result<(), String> {
+        let d = length(&(self.frame_max - self.frame_min));
+        let far = ranges::FAR_OVER_D * d;
+        let dist = length(&(p - 0.5 * (self.frame_max + self.frame_min)));
+        if dist <= far {
+            Ok(())
+        } else {
+            Err(format!(
+                "{:?} lies {dist:e} m from the frame's centre; the supported range is up to \
+                 {} D = {far:e} m",
+                p.as_slice(),
+                ranges::FAR_OVER_D
+            ))
+        }
+    }
+
     /// n_c = 2·n_loops + n_SC.
     pub fn cable_count(&self) -> usize {
         2 * self.loops.len() + self.singles

@@ -309,7 +309,7 @@ impl PyRobot {
     /// The wrench matrix of arrangement ``id`` with the plate at ``point`` (F0): shape
     /// (9, n_c), rows 0–5 W_TP (column i = [u_i ; (R b_i) × u_i], eq. 7), rows 6–8 W_SW
     /// (eq. 23 corrected; zero for single cables). Raises ``ValueError`` where a cable has
-    /// zero length.
+    /// zero length, or for a point farther than 10 frame diagonals from the frame's centre.
     fn wrench_matrix<'py>(
         &self,
         py: Python<'py>,
@@ -530,6 +530,8 @@ impl PyRobot {
     /// W_TP and W_SW columns of `arr` at `p`.
     fn columns(&self, arr: &cablespace_model::Arrangement, p: &Vector3<f64>) -> Result<Columns> {
         let r = &self.robot;
+        r.check_point(p)
+            .map_err(|m| Error::value(format!("point: {m}")))?;
         let names = r.cable_names();
         let mut w_tp = Vec::with_capacity(arr.exits.len());
         let mut w_sw = Vec::with_capacity(arr.exits.len());
