@@ -179,3 +179,38 @@ def test_feasible_bad_arguments() -> None:
         cablespace.feasible(**ok, band=(np.zeros((3, 11)), np.zeros(3), 0.1, 0.02))
     with pytest.raises(ValueError, match="μ"):
         cablespace.feasible(**ok, band=(np.zeros((3, 12)), np.zeros(3), -0.1, 0.02))
+
+
+def test_feasible_scales_outside_the_supported_ranges_are_refused(robot: cablespace.Robot) -> None:
+    # Hybrid mode at a point where arrangement 1207608 is infeasible.
+    kw = robot.problem(1207608, [1.5, 1.2, 3.5], mode="hybrid")
+    assert cablespace.feasible(**kw).verdict == "infeasible"
+    W, w = np.asarray(kw["W"]), np.asarray(kw["w"])
+    w_sw, m_e, mu, r_d = kw["band"]
+    # Force rows 1e10 (or 1e-10) times unit vectors, or a band 1e-10 of the moment arms:
+    # the algorithms' units leave rows of order 1e±10 there (a band that small was answered
+    # feasible). Refused, naming what is out of range.
+    with pytest.raises(ValueError, match="W: the largest entry of its force rows"):
+        cablespace.feasible(**dict(kw, W=W * 1e10, w=w * 1e10))
+    with pytest.raises(ValueError, match="W: the largest entry of its force rows"):
+        cablespace.feasible(**dict(kw, W=W * 1e-10, w=w * 1e-10))
+    tiny = (np.asarray(w_sw) * 1e-10, np.asarray(m_e) * 1e-10, mu * 1e-10, r_d * 1e-10)
+    with pytest.raises(ValueError, match="band: the largest .W_SW. entry"):
+        cablespace.feasible(**dict(kw, band=tiny))
+    # Within the ranges, the same problem in other units (force rows, lengths, the band's
+    # rows each scaled) keeps its verdict, for every algorithm.
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        sf, sm, sb = 10 ** rng.uniform(-2.9, 2.9), 10 ** rng.uniform(-6, 6), 10 ** rng.uniform(-7, 7)
+        W2, w2 = W.copy(), w.copy()
+        W2[:3] *= sf
+        w2[:3] *= sf
+        W2[3:] *= sm
+        w2[3:] *= sm
+        k = sb * sm
+        band = (np.asarray(w_sw) * k, np.asarray(m_e) * k, mu * k, r_d * k)
+        for name, _ in cablespace.algorithms():
+            if name == "reference":
+                continue
+            v = cablespace.feasible(**dict(kw, W=W2, w=w2, band=band), algorithm=name)
+            assert v.verdict == "infeasible", (name, sf, sm, sb)

@@ -90,7 +90,9 @@ fn vector<const N: usize>(obj: &Bound<'_, PyAny>, what: &str) -> Result<[f64; N]
 /// ``algorithm``: a name of ``cablespace.algorithms()`` (default ``cablespace.DEFAULT_ALGORITHM``, ``"seidel-2d-n8-reuse"``; earlier names are accepted); ``tol``:
 /// the boundary tolerance on the margin s*, a fraction of ``t_max`` (|s*| < tol·t_max is
 /// a boundary point). ``Robot.problem`` gives these arguments
-/// for an arrangement and a point. Runs with the GIL released.
+/// for an arrangement and a point. Supported scales (else ``ValueError``): the largest entry
+/// of W's force rows (0–2) in [1e-3, 1e3] (they are unit vectors in W_TP), and the largest
+/// |W_SW| in [1e-8, 1e8] times W's longest moment arm. Runs with the GIL released.
 #[pyfunction]
 #[pyo3(signature = (W, w, t_min, t_max, band = None, algorithm = None, *, tol = DEFAULT_TOL))]
 #[allow(non_snake_case)]
@@ -133,6 +135,7 @@ pub fn feasible(
         band,
     };
     check_problem(&p)?;
+    check_scales(&p)?;
     let tol = crate::convert::tol(tol)?;
     let mut algo = by_name(&crate::convert::algorithm(algorithm)?)?;
     let name = algo.name();
@@ -161,6 +164,42 @@ pub fn feasible(
             .transpose()?,
         algorithm: name,
     })
+}
+
+/// Refuses a problem whose scales the algorithms do not support. They put a problem in units
+/// of its tension bound and of its longest moment arm (powers of two: exact), which makes
+/// every physical problem's rows of order one: the force parts of W_TP's columns are unit
+/// vectors, and W_SW, a length like the moment arms, is r_d times a map of order one. A
+/// generic W may be anything; outside these ranges the rows of order one become rows of
+/// order 10⁻¹⁰ or 10¹⁰ after the units, where the algorithms' absolute tests of degenerate
+/// rows and pivots, and their verification's slack, no longer hold: a band 10⁻¹⁰ of the
+/// moment arms was answered feasible where it is not. So: the force rows' largest entry
+/// within [10⁻³, 10³], and the band's largest |W_SW| within [10⁻⁸, 10⁸] times the longest
+/// moment arm (times one without moment arms).
+fn check_scales(p: &Problem) -> Result<()> {
+    let n = p.n;
+    let force = p.w_tp.view((0, 0), (3, n)).amax();
+    if !(1e-3..=1e3).contains(&force) {
+        return Err(Error::value(format!(
+            "W: the largest entry of its force rows (0–2) is {force:e}, outside the supported \
+             [1e-3, 1e3]: the columns of W_TP are [u; r × u] with |u| = 1 (scale the tension \
+             bounds and w instead)"
+        )));
+    }
+    if let Some(b) = &p.band {
+        let arms = p.w_tp.view((3, 0), (3, n)).amax();
+        let reference = if arms > 0.0 { arms } else { 1.0 };
+        let w_sw = b.w_sw.columns(0, n).amax();
+        if w_sw > 0.0 && !(1e-8..=1e8).contains(&(w_sw / reference)) {
+            return Err(Error::value(format!(
+                "band: the largest |W_SW| entry is {w_sw:e}, {:e} times the longest moment arm \
+                 of W ({reference:e}), outside the supported [1e-8, 1e8] (both are lengths: \
+                 give them in one unit)",
+                w_sw / reference
+            )));
+        }
+    }
+    Ok(())
 }
 
 /// The feasibility algorithms: (name, description) pairs for the ``algorithm`` arguments.
