@@ -95,6 +95,20 @@ def _positive(name: str, value: Optional[int]) -> Optional[int]:
     return value
 
 
+def _shards(plan: SearchPlan, shards: Optional[int], worker_threads: int) -> int:
+    """The shard count: ``shards`` (at most one shard per chunk: more would be empty tasks,
+    and 10**9 of them would exhaust the client's memory), or :func:`default_shards`."""
+    n = _positive("shards", shards)
+    if n is None:
+        return default_shards(plan, worker_threads)
+    if n > plan.n_chunks:
+        raise ValueError(
+            f"shards: at most {plan.n_chunks} (one chunk of arrangements per shard) for this "
+            f"search, got {n}"
+        )
+    return n
+
+
 class _Progress:
     """Counts completed shards and arrangements: a tqdm bar, a callable, or nothing."""
 
@@ -169,10 +183,10 @@ def search(
     the workers of ``client``, a ``dask.distributed.Client`` (or the string ``"ray"`` after
     ``ray.init()``: see :func:`ray_search`). Returns the same ``SearchResult``.
 
-    ``shards``: number of tasks (default :func:`default_shards`); ``threads``: search
-    threads of each task (default 1; None: all cores of the worker's machine);
-    ``progress``: see the module doc. ``wall`` of the result is this call's wall time,
-    ``threads`` each task's.
+    ``shards``: number of tasks, at most one per chunk (default :func:`default_shards`);
+    ``threads``: search threads of each task (default 1; None: all cores of the worker's
+    machine); ``progress``: see the module doc. ``wall`` of the result is this call's wall
+    time, ``threads`` each task's.
     """
     if isinstance(client, str):
         if client == "ray":
@@ -197,7 +211,7 @@ def search(
     start = time.monotonic()
     plan = _plan(robot, top, mode, divisions, single_candidates, algorithm, tol)
     threads = _positive("threads", threads)
-    n = _positive("shards", shards) or default_shards(plan, sum(client.nthreads().values()))
+    n = _shards(plan, shards, sum(client.nthreads().values()))
     bar = _Progress(progress, plan, n)
     tag = f"cablespace-{plan.run[:12]}-{uuid.uuid4().hex[:8]}"
     futures = [
@@ -249,9 +263,9 @@ def ray_search(
 ) -> SearchResult:
     """:func:`search` on a Ray cluster (after ``ray.init()``): one Ray task per shard, each
     asking for ``threads`` CPUs (1 when ``threads`` is None); tasks lost with their worker
-    are retried up to ``max_retries`` times. Default ``shards``: 4 per CPU of the cluster.
-    A task's exception is re-raised with its own type (the cause of Ray's
-    ``RayTaskError``)."""
+    are retried up to ``max_retries`` times. Default ``shards``: 4 per CPU of the cluster
+    (at most one per chunk, as ``shards`` itself). A task's exception is re-raised with its
+    own type (the cause of Ray's ``RayTaskError``)."""
     ray = _optional("ray")
 
     if not ray.is_initialized():
@@ -261,7 +275,7 @@ def ray_search(
     threads = _positive("threads", threads)
     cpus = threads or 1
     worker_threads = int(ray.cluster_resources().get("CPU", 1)) // cpus
-    n = _positive("shards", shards) or default_shards(plan, worker_threads)
+    n = _shards(plan, shards, worker_threads)
     bar = _Progress(progress, plan, n)
     task = ray.remote(num_cpus=cpus, max_retries=max_retries)(run_shard)
     refs = [task.remote(plan, i, n, threads) for i in range(n)]

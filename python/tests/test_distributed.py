@@ -144,6 +144,10 @@ def test_dask_bad_input_raises_what_a_local_call_raises(client: Any, robot: Robo
     assert e.value.key == "cables.single_candidates"
     with pytest.raises(ValueError, match="shards"):
         distributed.search(robot, client, shards=0)
+    # More shards than chunks would be empty tasks (10**9 of them, the client's memory).
+    n_chunks = robot.search_plan().n_chunks
+    with pytest.raises(ValueError, match=f"shards: at most {n_chunks} "):
+        distributed.search(robot, client, shards=10**9, progress=False)
     with pytest.raises(TypeError, match="client"):
         distributed.search(robot, object())
 
