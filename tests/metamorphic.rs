@@ -262,3 +262,62 @@ fn relabelling_the_exits_keeps_the_multiset_of_counts() {
     assert!(a.iter().any(|&n| n > 0));
     assert_eq!(a, b, "the multisets of N_S differ");
 }
+
+/// Equilibrium mode is homogeneous too: with forces times `s` or lengths times `l`, every
+/// point keeps its verdict, and a feasible one its least tilt θ* (to 1e-9 rad) and its
+/// orientation (the rotation vector has no unit; to 1e-6 rad: at a least tilt the minimum is
+/// flat, so the argument is found less tightly than the value); its tensions scale with the
+/// forces.
+#[test]
+fn equilibrium_mode_keeps_verdicts_and_tilts_under_scaling() {
+    let r = base()
+        .with_overrides(&sets(&["workspace.divisions=[4, 4, 4]".into()]))
+        .unwrap();
+    let solve = |robot: &Robot, id: u64| {
+        let eval = Evaluator::new(robot, Mode::Equilibrium, &robot.workspace.grid, DEFAULT_TOL);
+        let arr = robot.arrangement(id).unwrap();
+        let mut solver = cablespace::equilibrium::solver_by_name("screen-sqp").unwrap();
+        cablespace::search::workspace::tilt_workspace(&eval, &arr, solver.as_mut())
+            .unwrap()
+            .equilibria
+    };
+    let mut feasible = 0;
+    for id in [1_207_608, 24_364] {
+        let a = solve(&r, id);
+        feasible += a.iter().flatten().count();
+        for (what, b, force) in [
+            ("forces × 1e3", solve(&force_scaled(&r, 1e3), id), 1e3),
+            ("forces × 1e-3", solve(&force_scaled(&r, 1e-3), id), 1e-3),
+            ("lengths × 10", solve(&length_scaled(&r, 10.0), id), 1.0),
+            ("lengths × 0.01", solve(&length_scaled(&r, 0.01), id), 1.0),
+        ] {
+            for (i, (x, y)) in a.iter().zip(&b).enumerate() {
+                match (x, y) {
+                    (None, None) => {}
+                    (Some(x), Some(y)) => {
+                        assert!(
+                            (x.tilt - y.tilt).abs() < 1e-9 && (x.phi - y.phi).norm() < 1e-6,
+                            "{what}, arrangement {id}, point {i}: θ* {} at {:?} against {} at {:?}",
+                            x.tilt,
+                            x.phi,
+                            y.tilt,
+                            y.phi
+                        );
+                        let dt = (0..8)
+                            .map(|k| (x.tensions[k] * force - y.tensions[k]).abs())
+                            .fold(0.0, f64::max);
+                        assert!(
+                            dt < 1e-6 * force,
+                            "{what}, {id}, point {i}: tensions by {dt:e}"
+                        );
+                    }
+                    _ => panic!("{what}, arrangement {id}, point {i}: {x:?} against {y:?}"),
+                }
+            }
+        }
+    }
+    assert!(
+        feasible > 5,
+        "only {feasible} feasible points: the test would test little"
+    );
+}
