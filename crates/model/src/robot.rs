@@ -490,23 +490,23 @@ impl Robot {
         Ok(robot)
     }
 
-    /// Whether a plate position `p` (F0) lies in the supported range: within
-    /// [`ranges::FAR_OVER_D`] frame diagonals of the frame's centre, as the exits and the
-    /// grid box must (farther, the cable lengths lose their digits, and their squares
-    /// overflow). `Err` says where the point is and the range.
+    /// Whether a position `p` (F0) lies in the supported range: within
+    /// [`ranges::FAR_OVER_D`] frame diagonals of the frame's centre (farther, the cable
+    /// lengths lose their digits, and their squares overflow). The rule of the exits and the
+    /// grid box at load time, and of the points given to the Python API. `Err` says how far
+    /// the point lies and the range.
     pub fn check_point(&self, p: &Vector3<f64>) -> Result<(), String> {
         let d = length(&(self.frame_max - self.frame_min));
         let far = ranges::FAR_OVER_D * d;
         let dist = length(&(p - 0.5 * (self.frame_max + self.frame_min)));
-        if dist <= far {
-            Ok(())
-        } else {
+        if dist > far {
             Err(format!(
-                "{:?} lies {dist:e} m from the frame's centre; the supported range is up to \
-                 {} D = {far:e} m",
-                p.as_slice(),
+                "lies {dist:e} m from the frame's centre; the supported range is up to {} D = \
+                 {far:e} m",
                 ranges::FAR_OVER_D
             ))
+        } else {
+            Ok(())
         }
     }
 
@@ -687,22 +687,7 @@ fn check_supported_ranges(ct: &ConfigText, r: &Robot) -> Result<(), ConfigError>
             ),
         );
     }
-    let centre = 0.5 * (r.frame_max + r.frame_min);
-    let far = FAR_OVER_D * d;
-    let near = |key: &str, x: &Vector3<f64>| {
-        let dist = length(&(x - centre));
-        if dist > far {
-            e(
-                key,
-                format!(
-                    "lies {dist:e} m from the frame's centre; the supported range is up to \
-                     {FAR_OVER_D} D = {far:e} m"
-                ),
-            )
-        } else {
-            Ok(())
-        }
-    };
+    let near = |key: &str, x: &Vector3<f64>| r.check_point(x).or_else(|m| e(key, m));
     for (j, x) in r.exits.iter().enumerate() {
         near(&format!("exit[{j}].position"), &x.position)?;
     }

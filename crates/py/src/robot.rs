@@ -531,7 +531,7 @@ impl PyRobot {
     fn columns(&self, arr: &cablespace_model::Arrangement, p: &Vector3<f64>) -> Result<Columns> {
         let r = &self.robot;
         r.check_point(p)
-            .map_err(|m| Error::value(format!("point: {m}")))?;
+            .map_err(|m| Error::value(format!("point: {:?} {m}", v3(p))))?;
         let names = r.cable_names();
         let mut w_tp = Vec::with_capacity(arr.exits.len());
         let mut w_sw = Vec::with_capacity(arr.exits.len());
