@@ -85,7 +85,7 @@ pub fn run(a: &TrajectoryArgs) -> CmdResult {
         (None, None) => return Err(Failure::input("--file or --builtin is required")),
     };
     // Refused before any solve: a rate × duration beyond MAX_SAMPLES would not fit in memory.
-    traj.sample_times(a.rate)
+    traj.periods(a.rate)
         .map_err(|e| Failure::input(format!("--rate: {e}")))?;
     let arr = robot.arrangement(id).map_err(Failure::input)?;
     if a.level {

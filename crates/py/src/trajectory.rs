@@ -139,7 +139,7 @@ pub fn trajectory(
             ));
         }
     };
-    traj.sample_times(rate)
+    traj.periods(rate)
         .map_err(|e| Error::value(format!("rate: {e}")))?;
     let r2 = Arc::clone(&r);
     let t2 = traj.clone();

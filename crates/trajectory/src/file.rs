@@ -172,22 +172,30 @@ impl Trajectory {
         self.segments.iter().map(|s| s.duration).sum()
     }
 
-    /// The sample times at `rate` Hz: 0, 1/rate, …, and the end when it falls between.
-    /// Refused (naming the rate and the duration) beyond [`MAX_SAMPLES`], or for a rate that
-    /// is not a positive finite number.
-    pub fn sample_times(&self, rate: f64) -> Result<Vec<f64>, String> {
+    /// The number of whole sampling periods at `rate` Hz (the samples are one more, and
+    /// the end when it falls between): refused, naming the rate and the duration, beyond
+    /// [`MAX_SAMPLES`] or for a rate that is not a positive finite number. The check of
+    /// [`Trajectory::sample_times`], without building the times.
+    pub fn periods(&self, rate: f64) -> Result<usize, String> {
         let duration = self.duration();
         let count = (duration * rate).floor();
-        if !(rate.is_finite() && rate > 0.0 && count < MAX_SAMPLES as f64) {
-            return Err(format!(
+        if rate.is_finite() && rate > 0.0 && count < MAX_SAMPLES as f64 {
+            Ok(count as usize)
+        } else {
+            Err(format!(
                 "{duration} s at {rate} Hz: more than the supported {MAX_SAMPLES} samples \
                  (lower the rate or shorten the segments' durations)"
-            ));
+            ))
         }
-        let n = count as usize;
+    }
+
+    /// The sample times at `rate` Hz: 0, 1/rate, …, and the end when it falls between;
+    /// refused as [`Trajectory::periods`] refuses.
+    pub fn sample_times(&self, rate: f64) -> Result<Vec<f64>, String> {
+        let n = self.periods(rate)?;
         let mut times: Vec<f64> = (0..=n).map(|k| k as f64 / rate).collect();
-        if duration - times[n] > 1e-9 {
-            times.push(duration);
+        if self.duration() - times[n] > 1e-9 {
+            times.push(self.duration());
         }
         Ok(times)
     }
