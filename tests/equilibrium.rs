@@ -146,6 +146,13 @@ fn search_ranks_with_mean_tilt_identically_for_any_thread_count() {
     assert_eq!(summary["mode"], "equilibrium");
     let counter = |k: &str| summary["equilibrium_this_run"][k].as_u64().unwrap();
     assert!(counter("screened") > 0);
+    // Every point is proved infeasible, settled by the local solver or scanned; the scan's
+    // infeasible answers are counted apart from the proved ones.
+    assert_eq!(
+        counter("screened") + counter("settled_by_local_solver") + counter("global_scans"),
+        counter("points")
+    );
+    assert!(counter("infeasible_unproved") <= counter("global_scans"));
     // The screen's LPs: at least one per point, some decided by a pooled certificate.
     assert!(counter("screen_cells") >= counter("points"));
     assert!(counter("screen_cells_certified") > 0);

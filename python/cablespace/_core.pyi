@@ -418,6 +418,12 @@ class Workspace:
         """(N, 3) equilibrium mode: rotation vector φ (rad) of R R0ᵀ, NaN rows where none."""
 
     @property
+    def unproved(self) -> npt.NDArray[np.bool_]:
+        """(N,) equilibrium mode: True where a point is answered infeasible on the global
+        scan's word alone (no proof, even a deeper branch and bound, excludes every
+        orientation within θ_max); all False in the other modes."""
+
+    @property
     def ratio(self) -> float:
         """R_S."""
 

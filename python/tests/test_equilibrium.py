@@ -22,6 +22,9 @@ def test_equilibrium_workspace_has_tilt_and_rotation(robot: Robot) -> None:
     np.testing.assert_allclose(np.degrees(np.linalg.norm(ws.rotation[ok], axis=1)), ws.tilt[ok], atol=1e-9)
     assert (ws.tilt[ok] <= 10.0 + 1e-9).all()
     assert np.isneginf(ws.margin[~ok]).all() and (ws.margin[ok] >= -cablespace.DEFAULT_TOL * 50.0).all()
+    # Only infeasible points can lack a proof, and most of them have one.
+    assert ws.unproved.shape == (n,) and ws.unproved.dtype == np.bool_
+    assert not ws.unproved[ok].any() and ws.unproved.sum() < (~ok).sum() / 4
 
 
 def test_fast_and_reference_agree(robot: Robot) -> None:
@@ -35,6 +38,7 @@ def test_fast_and_reference_agree(robot: Robot) -> None:
 def test_other_modes_have_nan_tilt(robot: Robot) -> None:
     ws = robot.workspace(0, divisions=1)
     assert np.isnan(ws.tilt).all() and ws.rotation.shape == (8, 3)
+    assert not ws.unproved.any()
 
 
 def test_bad_equilibrium_input() -> None:

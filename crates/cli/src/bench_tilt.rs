@@ -103,7 +103,8 @@ pub fn run(args: &ConfigArgs, samples: usize, cases: u64, seed: u64, json: bool)
             "tilt_max_deg": robot.workspace.tilt_max_deg,
             "timing": {
                 "fast": {"name": "screen-sqp", "points": tf.len(), "median_us": med_fast * 1e6, "mean_us": mean_fast * 1e6,
-                         "screened": fast_stats.screened, "settled_by_local_solver": fast_stats.local, "global_scans": fast_stats.scanned},
+                         "screened": fast_stats.screened, "settled_by_local_solver": fast_stats.local, "global_scans": fast_stats.scanned,
+                         "infeasible_unproved": fast_stats.unproved},
                 "reference": {"name": "reference", "points": tr.len(), "median_us": med_ref * 1e6, "mean_us": mean_ref * 1e6},
             },
             "cases": a.cases,
@@ -119,13 +120,14 @@ pub fn run(args: &ConfigArgs, samples: usize, cases: u64, seed: u64, json: bool)
             robot.name, robot.workspace.tilt_max_deg
         );
         println!(
-            "screen-sqp: median {:.1} µs per point, mean {:.1} µs ({} points; screened {}, local {}, scans {})",
+            "screen-sqp: median {:.1} µs per point, mean {:.1} µs ({} points; screened {}, local {}, scans {}, of which {} infeasible unproved)",
             med_fast * 1e6,
             mean_fast * 1e6,
             tf.len(),
             fast_stats.screened,
             fast_stats.local,
-            fast_stats.scanned
+            fast_stats.scanned,
+            fast_stats.unproved
         );
         println!(
             "reference:  median {:.1} µs per point, mean {:.1} µs ({} points): median ratio {:.0}×",

@@ -376,6 +376,8 @@ fn tilt_workspace(
     let ws = cablespace_search::workspace::tilt_workspace(eval, arr, solver.as_mut())
         .map_err(|e| Failure::runtime(format!("arrangement {id}, {e}")))?;
     let n = robot.cable_count();
+    // The infeasible answers no proof backs, after the deeper branch and bound.
+    let unproved = ws.n_unproved();
     let text = match format {
         Format::Json => {
             let rows: Vec<_> = ws
@@ -391,6 +393,7 @@ fn tilt_workspace(
                 "divisions": eval.grid().divisions, "n_feasible": ws.n_feasible(), "ratio": ws.ratio(),
                 "cables": robot.cable_names(),
                 "null_means": "no admissible orientation (tensions in bounds, stable) within tilt_max_deg",
+                "infeasible_unproved": unproved,
                 "points": rows,
             });
             serde_json::to_string_pretty(&v).expect("json") + "\n"
@@ -415,8 +418,17 @@ fn tilt_workspace(
         let max = tilts.iter().copied().fold(0.0, f64::max);
         format!("tilt θ* mean {mean:.2}°, max {max:.2}°")
     };
+    let infeasible = ws.points.len() - ws.n_feasible() as usize;
+    let proof = if unproved == 0 {
+        format!("all {infeasible} infeasible points proved")
+    } else {
+        format!(
+            "{} of {infeasible} infeasible points proved, {unproved} on the scan's word",
+            infeasible - unproved
+        )
+    };
     eprintln!(
-        "arrangement {id}, mode equilibrium (θ_max = {}°), {} points: N_S = {}, R_S = {:.4}; {tilt}",
+        "arrangement {id}, mode equilibrium (θ_max = {}°), {} points: N_S = {}, R_S = {:.4}; {tilt}; {proof}",
         robot.workspace.tilt_max_deg,
         ws.points.len(),
         ws.n_feasible(),

@@ -39,7 +39,8 @@ pub use pose::{Pose, exp_so3, log_so3, orthonormalize};
 pub use screen::Screen;
 pub use setup::Setup;
 pub use solver::{
-    DEFAULT_SOLVER, FastSolver, ReferenceSolver, SOLVERS, SolverStats, TiltSolver, solver_by_name,
+    DEEP_PROOF, DEFAULT_SOLVER, FastSolver, ReferenceSolver, SOLVERS, SolverStats, TiltSolver,
+    prove_deep, solver_by_name,
 };
 pub use verify::{Equilibrium, examine};
 

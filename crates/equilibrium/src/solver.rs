@@ -28,6 +28,10 @@ pub struct SolverStats {
     pub cells: u64,
     /// Points that needed the global scan.
     pub scanned: u64,
+    /// Points answered infeasible on the scan's word alone: no proof excluded them (the
+    /// screen, its branch and bound and the regularity test could not), and the scan found no
+    /// admissible orientation. Every other infeasible answer is proved.
+    pub unproved: u64,
     /// Evaluations of the pose (columns, M, w′).
     pub evals: u64,
     /// Cells screened ([`Screen::lps`]).
@@ -46,6 +50,7 @@ impl std::ops::AddAssign for SolverStats {
         self.cells += o.cells;
         self.local += o.local;
         self.scanned += o.scanned;
+        self.unproved += o.unproved;
         self.evals += o.evals;
         self.lps += o.lps;
         self.certified += o.certified;
@@ -62,6 +67,7 @@ impl std::ops::Sub for SolverStats {
             cells: self.cells - o.cells,
             local: self.local - o.local,
             scanned: self.scanned - o.scanned,
+            unproved: self.unproved - o.unproved,
             evals: self.evals - o.evals,
             lps: self.lps - o.lps,
             certified: self.certified - o.certified,
@@ -228,7 +234,9 @@ impl TiltSolver for ReferenceSolver {
             let mut rays = RegionRays::new(s, p, tol, &mut self.lp);
             let found = scan(&mut rays, dirs, &self.params, s.tilt_max);
             self.stats.evals += rays.evals;
-            return Ok(found.filter(|e| e.counts(s, tol)));
+            let answer = found.filter(|e| e.counts(s, tol));
+            self.stats.unproved += answer.is_none() as u64;
+            return Ok(answer);
         }
         let (dirs, table) = self.dirs.with_table(s, self.params.steps);
         let mut rays = Rays::new(s, p, tol).with_rotations(table);
@@ -236,7 +244,9 @@ impl TiltSolver for ReferenceSolver {
         let mut evals = rays.evals;
         let answer = found.map(|e| polish(s, p, tol, e, &mut evals));
         self.stats.evals += evals;
-        Ok(answer.filter(|e| e.counts(s, tol)))
+        let answer = answer.filter(|e| e.counts(s, tol));
+        self.stats.unproved += answer.is_none() as u64;
+        Ok(answer)
     }
 
     fn stats(&self) -> SolverStats {
@@ -449,7 +459,9 @@ impl FastSolver {
         self.spans = rays.spans;
         let answer = found.map(|e| polish(s, p, tol, e, &mut evals));
         self.stats.evals += evals;
-        answer.filter(|e| e.counts(s, tol))
+        let answer = answer.filter(|e| e.counts(s, tol));
+        self.stats.unproved += answer.is_none() as u64;
+        answer
     }
 }
 
@@ -498,7 +510,8 @@ impl FastSolver {
             Outcome::Proved => {
                 self.stats.screened += 1;
                 self.stats.cells += 1;
-                None
+                self.stats.evals += rays.evals;
+                return None;
             }
             Outcome::Unresolved => {
                 self.stats.scanned += 1;
@@ -507,7 +520,11 @@ impl FastSolver {
             }
         };
         self.stats.evals += rays.evals;
-        answer.filter(|e| e.counts(s, tol))
+        // Not proved: the branch and bound left cubes undecided or found only candidates
+        // that do not count.
+        let answer = answer.filter(|e| e.counts(s, tol));
+        self.stats.unproved += answer.is_none() as u64;
+        answer
     }
 }
 
@@ -536,6 +553,27 @@ fn polish(s: &Setup, p: &Vector3<f64>, tol: f64, e: Equilibrium, evals: &mut u64
         Local::Converged(f) if f.counts(s, tol) && f.tilt <= e.tilt => f,
         _ => e,
     }
+}
+
+/// The deeper branch and bounds of [`prove_deep`]: (splits of the 27 grid cubes, most
+/// cells), tried in turn. On the default grid they prove 117 of the 141 infeasible answers of
+/// arrangement 1207608 that the fast solver's own branch and bound (depth
+/// [`CELL_DEPTH`], [`CELL_BUDGET`] cells) leaves to the scan, in 0.45 s for the whole grid.
+pub const DEEP_PROOF: [(usize, usize); 3] = [(2, 1_000), (3, 5_000), (4, 40_000)];
+
+/// Whether a deeper branch and bound over the tilt ball ([`Screen::rejects_cells`] at each
+/// level of [`DEEP_PROOF`] in turn) proves that no admissible orientation within θ_max exists
+/// at `p`: every cube of its tree rejected by the regularity test or the screen LP, both
+/// sound. `true` is a proof; `false` proves nothing. For a point a solver answered
+/// infeasible without a proof (the scan found nothing): the answer does not change, it
+/// gains a proof.
+pub fn prove_deep(screen: &mut Screen, s: &Setup, p: &Vector3<f64>, tol: f64) -> bool {
+    if !s.bounds_possible() {
+        return true;
+    }
+    DEEP_PROOF
+        .iter()
+        .any(|&(depth, budget)| screen.rejects_cells(s, p, tol, depth, budget))
 }
 
 /// Name of the default (fast) solver.

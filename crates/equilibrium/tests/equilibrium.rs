@@ -4,7 +4,7 @@
 use cablespace_equilibrium::agreement::{Rng, agreement};
 use cablespace_equilibrium::solver::{CELL_BUDGET, CELL_DEPTH};
 use cablespace_equilibrium::{
-    FastSolver, Pose, ReferenceSolver, Screen, Setup, TiltSolver, examine, exp_so3,
+    FastSolver, Pose, ReferenceSolver, Screen, Setup, TiltSolver, examine, exp_so3, prove_deep,
 };
 use cablespace_model::Robot;
 use nalgebra::{Vector3, Vector6};
@@ -162,6 +162,51 @@ fn the_screen_never_rejects_a_point_the_reference_finds() {
     }
     println!("screen: {rejected} rejected, reference feasible {feasible}");
     assert!(rejected > 0 && feasible > 0, "the test exercised nothing");
+}
+
+/// The deeper branch and bound that backs the scan's infeasible answers (`prove_deep`) is
+/// sound and does its job: over the default grid of an arrangement with many feasible
+/// points, it never proves a point where the fast solver found an admissible orientation,
+/// the points it proves among those the fast solver answered infeasible without a proof have
+/// no admissible orientation in the reference either, and it proves most of them.
+#[test]
+fn the_deeper_branch_and_bound_proves_only_infeasible_points() {
+    let r = robot();
+    let id = 1_207_608;
+    let s = Setup::new(&r, &r.arrangement(id).unwrap()).unwrap();
+    let mut fast = FastSolver::new();
+    let mut reference = ReferenceSolver::new();
+    let mut screen = Screen::new();
+    let (mut feasible, mut open, mut proved) = (0, 0, 0);
+    for i in 0..r.workspace.grid.len() {
+        let p = r.workspace.grid.point(i);
+        let before = fast.stats().unproved;
+        let found = fast.solve(&s, &p, TOL).unwrap();
+        let unproved = fast.stats().unproved > before;
+        assert!(!(unproved && found.is_some()), "{p:?}");
+        if found.is_some() {
+            feasible += 1;
+            assert!(
+                !prove_deep(&mut screen, &s, &p, TOL),
+                "proved a feasible point infeasible: {id} at {p:?}"
+            );
+        } else if unproved {
+            open += 1;
+            if prove_deep(&mut screen, &s, &p, TOL) {
+                proved += 1;
+                assert!(
+                    reference.solve(&s, &p, TOL).unwrap().is_none(),
+                    "proved a point the reference finds feasible: {id} at {p:?}"
+                );
+            }
+        }
+    }
+    println!("{feasible} feasible, {open} infeasible without a proof, {proved} then proved");
+    assert!(
+        feasible > 100 && open > 100,
+        "{feasible} feasible, {open} open"
+    );
+    assert!(proved * 4 > open * 3, "{proved} of {open} proved");
 }
 
 /// The certificate pool saves LPs without changing a verdict: a screen that pools the

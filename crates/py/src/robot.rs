@@ -664,6 +664,12 @@ pub struct PyWorkspace {
     /// equilibrium, NaN rows where none, shape (N, 3).
     #[pyo3(get)]
     rotation: Py<PyArray2<f64>>,
+    /// Equilibrium mode: ``True`` at the points answered infeasible on the global scan's
+    /// word alone, where no proof (the screen, its branch and bound, the regularity test, then
+    /// a deeper branch and bound) excludes every orientation within θ_max; every other
+    /// infeasible point is proved. All ``False`` in the other modes, shape (N,).
+    #[pyo3(get)]
+    unproved: Py<PyArray1<bool>>,
     /// R_S = N_S / N.
     #[pyo3(get)]
     ratio: f64,
@@ -718,7 +724,13 @@ impl PyWorkspace {
                 .collect();
             (tilt, rot)
         };
+        let unproved = if ws.unproved.is_empty() {
+            vec![false; n_points]
+        } else {
+            ws.unproved
+        };
         Ok(PyWorkspace {
+            unproved: arrays::vec1(py, unproved)?.unbind(),
             tilt: arrays::vec1(py, tilt)?.unbind(),
             rotation: arrays::mat(py, n_points, 3, rotation)?.unbind(),
             points: arrays::points(py, ws.points)?.unbind(),

@@ -21,6 +21,11 @@ pub struct Workspace {
     /// Equilibrium mode: the equilibrium of least tilt at each point (`None` where no
     /// admissible orientation exists within θ_max); empty in the other modes.
     pub equilibria: Vec<Option<Equilibrium>>,
+    /// Equilibrium mode: `true` at the points answered infeasible on the scan's word alone,
+    /// where neither the solver's proofs nor the deeper branch and bound
+    /// ([`cablespace_equilibrium::prove_deep`]) exclude every orientation within θ_max; every
+    /// other infeasible point is proved. Empty in the other modes.
+    pub unproved: Vec<bool>,
 }
 
 impl Workspace {
@@ -32,6 +37,11 @@ impl Workspace {
     /// R_S = N_S / number of points.
     pub fn ratio(&self) -> f64 {
         self.n_feasible() as f64 / self.points.len() as f64
+    }
+
+    /// Equilibrium mode: the number of infeasible points no proof backs ([`Workspace::unproved`]).
+    pub fn n_unproved(&self) -> usize {
+        self.unproved.iter().filter(|&&u| u).count()
     }
 
     /// Number of boundary points (|s*| < tol, `tol` in N: [`Evaluator::tol_newtons`]).
@@ -55,6 +65,7 @@ pub fn workspace(
         feasible: Vec::with_capacity(grid.len()),
         margin: Vec::with_capacity(grid.len()),
         equilibria: Vec::new(),
+        unproved: Vec::new(),
     };
     let mut p = *eval.template();
     for i in 0..grid.len() {
@@ -84,6 +95,9 @@ pub fn workspace(
 /// The workspace of `arr` in equilibrium mode: θ* and its equilibrium at every grid point
 /// (the same solver and test the search counts with, the points solved in the search's
 /// serpentine order, so that the solver's hints see the same history; stored by index).
+/// Then each point the solver answered infeasible without a proof gets the deeper branch
+/// and bound ([`cablespace_equilibrium::prove_deep`]): that changes no answer, it only marks
+/// the points still unproved ([`Workspace::unproved`]).
 pub fn tilt_workspace(
     eval: &Evaluator,
     arr: &Arrangement,
@@ -96,12 +110,23 @@ pub fn tilt_workspace(
         feasible: Vec::with_capacity(grid.len()),
         margin: Vec::with_capacity(grid.len()),
         equilibria: Vec::with_capacity(grid.len()),
+        unproved: vec![false; grid.len()],
     };
     let np = grid.len();
     let mut found = vec![None; np];
     for step in 0..np {
         let point = crate::block::serpentine(grid.divisions, np, step);
+        let before = solver.stats().unproved;
         found[point] = crate::tilt::solve_at(eval, &setup, solver, point)?;
+        ws.unproved[point] = solver.stats().unproved > before;
+    }
+    let mut screen = cablespace_equilibrium::Screen::new();
+    for (point, open) in ws.unproved.iter_mut().enumerate() {
+        if *open {
+            let p = grid.point(point);
+            *open =
+                !cablespace_equilibrium::prove_deep(&mut screen, &setup, &p, eval.tol_newtons());
+        }
     }
     for (point, found) in found.into_iter().enumerate() {
         let p = grid.point(point);

@@ -352,6 +352,7 @@ fn summary(
             screened: run.tilt.screened,
             settled_by_local_solver: run.tilt.local,
             global_scans: run.tilt.scanned,
+            infeasible_unproved: run.tilt.unproved,
             pose_evaluations: run.tilt.evals,
             screen_cells: run.tilt.lps,
             screen_cells_certified: run.tilt.certified,

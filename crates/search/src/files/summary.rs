@@ -260,6 +260,11 @@ pub struct EquilibriumCounters {
     pub settled_by_local_solver: u64,
     /// Points that needed the global scan.
     pub global_scans: u64,
+    /// Of those, the points answered infeasible on the scan's word alone: no proof
+    /// excluded them and the scan found no admissible orientation. Every other infeasible
+    /// answer is proved (by the screen, its branch and bound or the regularity test).
+    #[serde(default)]
+    pub infeasible_unproved: u64,
     /// Evaluations of the pose.
     pub pose_evaluations: u64,
     /// Cells screened: the ball and the cubes of the branch and bound, over all points (a
