@@ -608,3 +608,57 @@ fn top_k_pruning_in_equilibrium_mode_is_exact() {
         "too few arrangements with feasible points: {feasible}"
     );
 }
+
+/// `--algorithm screen-sqp-proof` gives `screen-sqp`'s files byte for byte, and proves most
+/// of the infeasible answers `screen-sqp` leaves to its scan: the counters add up.
+#[test]
+fn the_proving_solver_gives_the_same_files_with_fewer_unproved_points() {
+    let run = |algorithm: &str| {
+        let d = tempfile::tempdir().unwrap();
+        let mut args = vec!["search", "--quiet", "--out", d.path().to_str().unwrap()];
+        args.extend_from_slice(EQ);
+        args.extend_from_slice(&[
+            "--set",
+            "cables.single_candidates=[\"R1\",\"R6\",\"R11\"]",
+            "--divisions",
+            "2",
+            "--shard",
+            "5/168",
+            "--algorithm",
+            algorithm,
+        ]);
+        let o = cablespace(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let summary: serde_json::Value =
+            serde_json::from_str(&read(d.path().join("summary.json"))).unwrap();
+        let counts = summary["equilibrium_this_run"].clone();
+        (
+            read(d.path().join("ranking.csv")),
+            read(d.path().join("best_workspace.csv")),
+            counts,
+        )
+    };
+    let (r1, w1, c1) = run("screen-sqp");
+    let (r2, w2, c2) = run("screen-sqp-proof");
+    assert_eq!(r1, r2);
+    assert_eq!(w1, w2);
+    let n = |c: &serde_json::Value, k: &str| c[k].as_u64().unwrap();
+    for k in [
+        "points",
+        "screened",
+        "settled_by_local_solver",
+        "global_scans",
+    ] {
+        assert_eq!(n(&c1, k), n(&c2, k), "{k}");
+    }
+    assert_eq!(n(&c1, "infeasible_proved_deep"), 0);
+    assert_eq!(
+        n(&c2, "infeasible_unproved") + n(&c2, "infeasible_proved_deep"),
+        n(&c1, "infeasible_unproved")
+    );
+    assert!(n(&c1, "infeasible_unproved") > 100, "{c1}");
+    assert!(
+        n(&c2, "infeasible_unproved") * 4 < n(&c1, "infeasible_unproved"),
+        "{c2}"
+    );
+}

@@ -117,7 +117,9 @@ pub struct EvalArgs {
     pub divisions: Option<[u32; 3]>,
     /// Feasibility algorithm (see `cablespace bench feasibility`); `reference` is the clarabel
     /// LP. Default: the fastest exact one. In equilibrium mode: `screen-sqp` (default: sound
-    /// screen, SQP, coarse global scan) or `reference` (dense global scan of the tilt ball).
+    /// screen, SQP, coarse global scan), `screen-sqp-proof` (the same answers, and a deeper
+    /// branch and bound proves most of the scan's infeasible ones; about 2× the time) or
+    /// `reference` (dense global scan of the tilt ball).
     #[arg(long, value_name = "NAME")]
     pub algorithm: Option<String>,
     /// Boundary tolerance on the margin s*, as a fraction of cables.tension_max (the

@@ -32,6 +32,10 @@ pub struct SolverStats {
     /// screen, its branch and bound and the regularity test could not), and the scan found no
     /// admissible orientation. Every other infeasible answer is proved.
     pub unproved: u64,
+    /// Points the scan answered infeasible that the deeper branch and bound ([`prove_deep`])
+    /// then proved: the `screen-sqp-proof` solver ([`FastSolver::proving`]); not in
+    /// `unproved`.
+    pub deep: u64,
     /// Evaluations of the pose (columns, M, w′).
     pub evals: u64,
     /// Cells screened ([`Screen::lps`]).
@@ -51,6 +55,7 @@ impl std::ops::AddAssign for SolverStats {
         self.local += o.local;
         self.scanned += o.scanned;
         self.unproved += o.unproved;
+        self.deep += o.deep;
         self.evals += o.evals;
         self.lps += o.lps;
         self.certified += o.certified;
@@ -68,6 +73,7 @@ impl std::ops::Sub for SolverStats {
             local: self.local - o.local,
             scanned: self.scanned - o.scanned,
             unproved: self.unproved - o.unproved,
+            deep: self.deep - o.deep,
             evals: self.evals - o.evals,
             lps: self.lps - o.lps,
             certified: self.certified - o.certified,
@@ -270,6 +276,10 @@ pub struct FastSolver {
     cubes: Vec<(Vector3<f64>, f64)>,
     /// Scratch of the restricted scan ([`Rays::within`]).
     spans: Vec<(f64, f64)>,
+    /// The `screen-sqp-proof` solver: the screen of the deeper branch and bound
+    /// ([`prove_deep`]) run where the scan answers infeasible (a screen of its own, so that
+    /// the solver's own pool and hints see what `screen-sqp`'s see).
+    deep: Option<Box<Screen>>,
 }
 
 /// Splits of the branch and bound over the tilt ball (cells of side 2θ_max/3/2^depth).
@@ -289,6 +299,32 @@ impl FastSolver {
             found: Vec::new(),
             cubes: Vec::new(),
             spans: Vec::new(),
+            deep: None,
+        }
+    }
+
+    /// The `screen-sqp-proof` solver: the fast solver, and at each point its scan answers
+    /// infeasible (no proof), the deeper branch and bound ([`prove_deep`]). The same answers
+    /// as [`FastSolver::new`] (the deeper pass only runs where the answer is infeasible and
+    /// can only prove it), and [`SolverStats::unproved`] counts only what that pass leaves.
+    pub fn proving() -> FastSolver {
+        FastSolver {
+            deep: Some(Box::new(Screen::new())),
+            ..FastSolver::new()
+        }
+    }
+
+    /// Counts an infeasible answer of the scan: proved by the deeper branch and bound (the
+    /// proving solver) or not proved.
+    fn count_unproved(&mut self, s: &Setup, p: &Vector3<f64>, tol: f64) {
+        let proved = self
+            .deep
+            .as_deref_mut()
+            .is_some_and(|screen| prove_deep(screen, s, p, tol));
+        if proved {
+            self.stats.deep += 1;
+        } else {
+            self.stats.unproved += 1;
         }
     }
 }
@@ -301,7 +337,11 @@ impl Default for FastSolver {
 
 impl TiltSolver for FastSolver {
     fn name(&self) -> &'static str {
-        "screen-sqp"
+        if self.deep.is_some() {
+            "screen-sqp-proof"
+        } else {
+            "screen-sqp"
+        }
     }
 
     fn solve(
@@ -460,7 +500,9 @@ impl FastSolver {
         let answer = found.map(|e| polish(s, p, tol, e, &mut evals));
         self.stats.evals += evals;
         let answer = answer.filter(|e| e.counts(s, tol));
-        self.stats.unproved += answer.is_none() as u64;
+        if answer.is_none() {
+            self.count_unproved(s, p, tol);
+        }
         answer
     }
 }
@@ -523,7 +565,9 @@ impl FastSolver {
         // Not proved: the branch and bound left cubes undecided or found only candidates
         // that do not count.
         let answer = answer.filter(|e| e.counts(s, tol));
-        self.stats.unproved += answer.is_none() as u64;
+        if answer.is_none() {
+            self.count_unproved(s, p, tol);
+        }
         answer
     }
 }
@@ -586,6 +630,10 @@ pub const SOLVERS: &[(&str, &str)] = &[
         "sound linear screen and its branch and bound over cubes, SQP from the level orientation, coarse global scan when they do not settle",
     ),
     (
+        "screen-sqp-proof",
+        "screen-sqp, then a deeper branch and bound (27 cubes split 2, 3 then 4 times) at every point its scan answers infeasible: the same answers, most of them then proved (summary.json infeasible_unproved counts the rest), about 3× the time of a search",
+    ),
+    (
         "reference",
         "dense global scan of the tilt ball (1,000 rays × 40 samples) refined by pattern search",
     ),
@@ -595,6 +643,7 @@ pub const SOLVERS: &[(&str, &str)] = &[
 pub fn solver_by_name(name: &str) -> Result<Box<dyn TiltSolver>, EquilibriumError> {
     match name {
         "screen-sqp" => Ok(Box::new(FastSolver::new())),
+        "screen-sqp-proof" => Ok(Box::new(FastSolver::proving())),
         "reference" => Ok(Box::new(ReferenceSolver::new())),
         other => Err(EquilibriumError::UnknownSolver(format!(
             "unknown equilibrium algorithm `{other}` (known: {})",

@@ -353,6 +353,7 @@ fn summary(
             settled_by_local_solver: run.tilt.local,
             global_scans: run.tilt.scanned,
             infeasible_unproved: run.tilt.unproved,
+            infeasible_proved_deep: run.tilt.deep,
             pose_evaluations: run.tilt.evals,
             screen_cells: run.tilt.lps,
             screen_cells_certified: run.tilt.certified,

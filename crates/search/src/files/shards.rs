@@ -259,6 +259,7 @@ pub fn merge(out: &Path, dirs: &[PathBuf]) -> Result<Summary, FilesError> {
         e.settled_by_local_solver = eq(&|e| e.settled_by_local_solver);
         e.global_scans = eq(&|e| e.global_scans);
         e.infeasible_unproved = eq(&|e| e.infeasible_unproved);
+        e.infeasible_proved_deep = eq(&|e| e.infeasible_proved_deep);
         e.pose_evaluations = eq(&|e| e.pose_evaluations);
         e.screen_cells = eq(&|e| e.screen_cells);
         e.screen_cells_certified = eq(&|e| e.screen_cells_certified);

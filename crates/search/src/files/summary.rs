@@ -265,6 +265,10 @@ pub struct EquilibriumCounters {
     /// answer is proved (by the screen, its branch and bound or the regularity test).
     #[serde(default)]
     pub infeasible_unproved: u64,
+    /// Points the scan answered infeasible that the deeper branch and bound then proved
+    /// (`--algorithm screen-sqp-proof`; 0 otherwise), not in `infeasible_unproved`.
+    #[serde(default)]
+    pub infeasible_proved_deep: u64,
     /// Evaluations of the pose.
     pub pose_evaluations: u64,
     /// Cells screened: the ball and the cubes of the branch and bound, over all points (a
