@@ -643,14 +643,14 @@ fn the_proving_solver_gives_the_same_files_with_fewer_unproved_points() {
     assert_eq!(r1, r2);
     assert_eq!(w1, w2);
     let n = |c: &serde_json::Value, k: &str| c[k].as_u64().unwrap();
-    for k in [
-        "points",
-        "screened",
-        "settled_by_local_solver",
-        "global_scans",
-    ] {
+    for k in ["points", "screened", "settled_by_local_solver"] {
         assert_eq!(n(&c1, k), n(&c2, k), "{k}");
     }
+    // The deeper pass spares the scan where it proves.
+    assert_eq!(
+        n(&c2, "global_scans") + n(&c2, "infeasible_proved_deep"),
+        n(&c1, "global_scans")
+    );
     assert_eq!(n(&c1, "infeasible_proved_deep"), 0);
     assert_eq!(
         n(&c2, "infeasible_unproved") + n(&c2, "infeasible_proved_deep"),

@@ -32,9 +32,10 @@ pub struct SolverStats {
     /// screen, its branch and bound and the regularity test could not), and the scan found no
     /// admissible orientation. Every other infeasible answer is proved.
     pub unproved: u64,
-    /// Points the scan answered infeasible that the deeper branch and bound ([`prove_deep`])
-    /// then proved: the `screen-sqp-proof` solver ([`FastSolver::proving`]); not in
-    /// `unproved`.
+    /// Points the deeper branch and bound ([`prove_deep`]) proved infeasible where the
+    /// solver's own proofs and SQP did not settle them: the `screen-sqp-proof` solver
+    /// ([`FastSolver::proving`]), before the scan (n_eff = 5: those points are not scanned)
+    /// or after it (n_eff ≥ 6); not in `unproved`.
     pub deep: u64,
     /// Evaluations of the pose (columns, M, w′).
     pub evals: u64,
@@ -303,10 +304,11 @@ impl FastSolver {
         }
     }
 
-    /// The `screen-sqp-proof` solver: the fast solver, and at each point its scan answers
-    /// infeasible (no proof), the deeper branch and bound ([`prove_deep`]). The same answers
-    /// as [`FastSolver::new`] (the deeper pass only runs where the answer is infeasible and
-    /// can only prove it), and [`SolverStats::unproved`] counts only what that pass leaves.
+    /// The `screen-sqp-proof` solver: the fast solver, with the deeper branch and bound
+    /// ([`prove_deep`]) at each point that would go to the scan (n_eff = 5; for n_eff ≥ 6, at
+    /// each point the scan answers infeasible). The same answers as [`FastSolver::new`]: where
+    /// the deeper pass proves, the scan would have found nothing; where it does not, the scan
+    /// runs as before. [`SolverStats::unproved`] counts only what neither proves.
     pub fn proving() -> FastSolver {
         FastSolver {
             deep: Some(Box::new(Screen::new())),
@@ -487,6 +489,16 @@ impl FastSolver {
             self.stats.evals += evals;
             return Some(e);
         }
+        // The proving solver: the deeper branch and bound before the scan. Where it proves,
+        // the scan would find nothing (the proof is sound), so it is spared; elsewhere the
+        // scan runs as `screen-sqp`'s does, and its infeasible answers stay unproved.
+        if let Some(screen) = self.deep.as_deref_mut()
+            && prove_deep(screen, s, p, tol)
+        {
+            self.stats.deep += 1;
+            self.stats.evals += evals;
+            return None;
+        }
         self.screen.drop_regular(s, p, &mut self.cubes);
         self.stats.scanned += 1;
         let spans = std::mem::take(&mut self.spans);
@@ -500,9 +512,7 @@ impl FastSolver {
         let answer = found.map(|e| polish(s, p, tol, e, &mut evals));
         self.stats.evals += evals;
         let answer = answer.filter(|e| e.counts(s, tol));
-        if answer.is_none() {
-            self.count_unproved(s, p, tol);
-        }
+        self.stats.unproved += answer.is_none() as u64;
         answer
     }
 }
@@ -631,7 +641,7 @@ pub const SOLVERS: &[(&str, &str)] = &[
     ),
     (
         "screen-sqp-proof",
-        "screen-sqp, then a deeper branch and bound (27 cubes split 2, 3 then 4 times) at every point its scan answers infeasible: the same answers, most of them then proved (summary.json infeasible_unproved counts the rest), about 3× the time of a search",
+        "screen-sqp with a deeper branch and bound (27 cubes split 2, 3 then 4 times) at every point that would go to its scan, the scan spared where it proves: the same answers, most infeasible ones the scan would give then proved (summary.json infeasible_unproved counts the rest), about 2× the time of a search",
     ),
     (
         "reference",

@@ -265,8 +265,9 @@ pub struct EquilibriumCounters {
     /// answer is proved (by the screen, its branch and bound or the regularity test).
     #[serde(default)]
     pub infeasible_unproved: u64,
-    /// Points the scan answered infeasible that the deeper branch and bound then proved
-    /// (`--algorithm screen-sqp-proof`; 0 otherwise), not in `infeasible_unproved`.
+    /// Points the deeper branch and bound proved infeasible where the solver's own proofs
+    /// and SQP did not settle them (`--algorithm screen-sqp-proof`; 0 otherwise): not in
+    /// `infeasible_unproved`, and (5 effective cables) not scanned.
     #[serde(default)]
     pub infeasible_proved_deep: u64,
     /// Evaluations of the pose.
