@@ -87,14 +87,7 @@ pub fn run(args: &ConfigArgs, samples: usize, cases: u64, seed: u64, json: bool)
         .collect();
     let mut a = Agreement::default();
     for r in results {
-        let r = r.map_err(Failure::runtime)?;
-        a.cases += r.cases;
-        a.agree += r.agree;
-        a.disagree += r.disagree;
-        a.boundary += r.boundary;
-        a.fast_lower += r.fast_lower;
-        a.feasible += r.feasible;
-        a.errors += r.errors;
+        a.add(&r.map_err(Failure::runtime)?);
     }
     let agreement_s = start.elapsed().as_secs_f64();
     if json {
@@ -110,7 +103,9 @@ pub fn run(args: &ConfigArgs, samples: usize, cases: u64, seed: u64, json: bool)
             "cases": a.cases,
             "tilt_band_deg": TILT_BAND_DEG,
             "algorithms": [{"name": "screen-sqp", "agree": a.agree, "disagree": a.disagree, "boundary": a.boundary,
-                            "fast_lower": a.fast_lower, "both_feasible": a.feasible, "errors": a.errors, "passed": a.passed()}],
+                            "fast_lower": a.fast_lower, "both_feasible": a.feasible, "errors": a.errors,
+                            "deep_proofs_checked": a.proofs_checked, "deep_proofs_contradicted": a.proofs_contradicted,
+                            "passed": a.passed()}],
             "agreement_seconds": agreement_s,
         });
         println!("{}", serde_json::to_string_pretty(&v).expect("json"));
@@ -137,7 +132,7 @@ pub fn run(args: &ConfigArgs, samples: usize, cases: u64, seed: u64, json: bool)
             med_ref / med_fast.max(1e-12)
         );
         println!(
-            "agreement on {} cases ({:.1} s): {} agree ({} both feasible), {} disagree, {} boundary (±{}° or edge of admissibility), {} fast lower, {} errors: {}",
+            "agreement on {} cases ({:.1} s): {} agree ({} both feasible), {} disagree, {} boundary (±{}° or edge of admissibility), {} fast lower, {} errors; the deeper proof checked at {} feasible points, {} contradicted: {}",
             a.cases,
             agreement_s,
             a.agree,
@@ -147,6 +142,8 @@ pub fn run(args: &ConfigArgs, samples: usize, cases: u64, seed: u64, json: bool)
             TILT_BAND_DEG,
             a.fast_lower,
             a.errors,
+            a.proofs_checked,
+            a.proofs_contradicted,
             if a.passed() { "passed" } else { "FAILED" }
         );
     }

@@ -8,10 +8,15 @@
 //! - otherwise: a disagreement. A fast tilt *below* the reference's by more than the band is
 //!   counted apart (`fast_lower`): it is a verified equilibrium the reference's finite scan
 //!   missed, not a wrong answer.
+//!
+//! Each case where either solver accepts an orientation (on the edge of admissibility too)
+//! also checks the deeper branch and bound ([`crate::solver::prove_deep`]): it must not prove
+//! that point infeasible (`proofs_contradicted`, 0 for a pass).
 
 use crate::EquilibriumError;
+use crate::screen::Screen;
 use crate::setup::Setup;
-use crate::solver::TiltSolver;
+use crate::solver::{TiltSolver, prove_deep};
 use crate::verify::Equilibrium;
 use cablespace_model::Robot;
 use nalgebra::Vector3;
@@ -40,6 +45,11 @@ pub struct Agreement {
     pub feasible: u64,
     /// Errors of either solver.
     pub errors: u64,
+    /// Cases where either solver accepted an orientation, where the deeper branch and bound
+    /// was run.
+    pub proofs_checked: u64,
+    /// Of those, the ones it proved infeasible: an unsound proof (0 for a pass).
+    pub proofs_contradicted: u64,
 }
 
 impl Agreement {
@@ -79,9 +89,22 @@ impl Agreement {
         }
     }
 
-    /// Whether the run passed: no disagreement and no error.
+    /// Whether the run passed: no disagreement, no error, no contradicted proof.
     pub fn passed(&self) -> bool {
-        self.disagree == 0 && self.errors == 0
+        self.disagree == 0 && self.errors == 0 && self.proofs_contradicted == 0
+    }
+
+    /// Adds the counts of another run.
+    pub fn add(&mut self, o: &Agreement) {
+        self.cases += o.cases;
+        self.agree += o.agree;
+        self.disagree += o.disagree;
+        self.boundary += o.boundary;
+        self.fast_lower += o.fast_lower;
+        self.feasible += o.feasible;
+        self.errors += o.errors;
+        self.proofs_checked += o.proofs_checked;
+        self.proofs_contradicted += o.proofs_contradicted;
     }
 }
 
@@ -109,6 +132,7 @@ pub fn agreement(
     let g = &robot.workspace.grid;
     let mut a = Agreement::default();
     let mut setup: Option<Setup> = None;
+    let mut deep = Screen::new();
     for case in 0..cases {
         // A new arrangement every 16 cases.
         if case % 16 == 0 || setup.is_none() {
@@ -131,6 +155,12 @@ pub fn agreement(
                 continue;
             }
         };
+        // The deeper proof must fail where a solver accepted an orientation (its cells
+        // cover what a solver accepts, the edge of admissibility included).
+        if f.or(r).is_some() {
+            a.proofs_checked += 1;
+            a.proofs_contradicted += prove_deep(&mut deep, s, &p, tol) as u64;
+        }
         a.record(s, f, r, tol);
     }
     Ok(a)
