@@ -418,7 +418,7 @@ fn tilt_workspace(
         let max = tilts.iter().copied().fold(0.0, f64::max);
         format!("tilt θ* mean {mean:.2}°, max {max:.2}°")
     };
-    let infeasible = ws.points.len() - ws.n_feasible() as usize;
+    let infeasible = ws.points.len() - ws.n_feasible();
     let proof = if unproved == 0 {
         format!("all {infeasible} infeasible points proved")
     } else {

@@ -278,8 +278,8 @@ pub struct FastSolver {
     /// Scratch of the restricted scan ([`Rays::within`]).
     spans: Vec<(f64, f64)>,
     /// The `screen-sqp-proof` solver: the screen of the deeper branch and bound
-    /// ([`prove_deep`]) run where the scan answers infeasible (a screen of its own, so that
-    /// the solver's own pool and hints see what `screen-sqp`'s see).
+    /// ([`prove_deep`]), run where the solver's own proofs and SQP leave a point ([`FastSolver::proving`];
+    /// a screen of its own, so that the solver's own pool and hints see what `screen-sqp`'s see).
     deep: Option<Box<Screen>>,
 }
 
@@ -316,8 +316,8 @@ impl FastSolver {
         }
     }
 
-    /// Counts an infeasible answer of the scan: proved by the deeper branch and bound (the
-    /// proving solver) or not proved.
+    /// Counts an infeasible answer of the scan (n_eff ≥ 6): proved by the deeper branch and
+    /// bound (the proving solver) or not proved.
     fn count_unproved(&mut self, s: &Setup, p: &Vector3<f64>, tol: f64) {
         let proved = self
             .deep
@@ -612,15 +612,16 @@ fn polish(s: &Setup, p: &Vector3<f64>, tol: f64, e: Equilibrium, evals: &mut u64
 /// The deeper branch and bounds of [`prove_deep`]: (splits of the 27 grid cubes, most
 /// cells), tried in turn. On the default grid they prove 117 of the 141 infeasible answers of
 /// arrangement 1207608 that the fast solver's own branch and bound (depth
-/// [`CELL_DEPTH`], [`CELL_BUDGET`] cells) leaves to the scan, in 0.45 s for the whole grid.
+/// [`CELL_DEPTH`], [`CELL_BUDGET`] cells) leaves to the scan, adding about 0.6 s to the
+/// grid's 0.3 s.
 pub const DEEP_PROOF: [(usize, usize); 3] = [(2, 1_000), (3, 5_000), (4, 40_000)];
 
 /// Whether a deeper branch and bound over the tilt ball ([`Screen::rejects_cells`] at each
 /// level of [`DEEP_PROOF`] in turn) proves that no admissible orientation within θ_max exists
 /// at `p`: every cube of its tree rejected by the regularity test or the screen LP, both
-/// sound. `true` is a proof; `false` proves nothing. For a point a solver answered
-/// infeasible without a proof (the scan found nothing): the answer does not change, it
-/// gains a proof.
+/// sound. `true` is a proof; `false` proves nothing. A point it proves has no admissible
+/// orientation, so a solver's scan finds none there either: run where a solver's own proofs
+/// failed, it changes no answer, it only adds a proof.
 pub fn prove_deep(screen: &mut Screen, s: &Setup, p: &Vector3<f64>, tol: f64) -> bool {
     if !s.bounds_possible() {
         return true;

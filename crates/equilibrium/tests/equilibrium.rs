@@ -274,7 +274,10 @@ fn fast_agrees_with_the_reference() {
     assert!(a.passed(), "{a:?}");
     assert_eq!(a.cases, 300);
     // The deeper proof was tried where a solver accepted an orientation, and failed there.
-    assert!(a.proofs_checked >= a.feasible && a.proofs_checked > 0, "{a:?}");
+    assert!(
+        a.proofs_checked >= a.feasible && a.proofs_checked > 0,
+        "{a:?}"
+    );
 }
 
 /// The scans' light determinant (`Pose::g_normalised_at`, no pose built) is the pose's own

@@ -262,7 +262,8 @@ pub struct EquilibriumCounters {
     pub global_scans: u64,
     /// Of those, the points answered infeasible on the scan's word alone: no proof
     /// excluded them and the scan found no admissible orientation. Every other infeasible
-    /// answer is proved (by the screen, its branch and bound or the regularity test).
+    /// answer is proved (the screen, its branch and bound, the regularity test, or the
+    /// deeper branch and bound of `screen-sqp-proof`).
     #[serde(default)]
     pub infeasible_unproved: u64,
     /// Points the deeper branch and bound proved infeasible where the solver's own proofs
