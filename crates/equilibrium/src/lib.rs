@@ -40,7 +40,7 @@ pub use screen::Screen;
 pub use setup::Setup;
 pub use solver::{
     DEEP_PROOF, DEFAULT_SOLVER, FastSolver, ReferenceSolver, SOLVERS, SolverStats, TiltSolver,
-    prove_deep, solver_by_name,
+    prove_deep, prove_deep_within, solver_by_name,
 };
 pub use verify::{Equilibrium, examine};
 

@@ -438,6 +438,53 @@ impl Screen {
         out.is_empty()
     }
 
+    /// Whether every admissible orientation within θ_max that could lie in `cubes` (centre,
+    /// half side: a cover such as [`Screen::uncertain_cells`] leaves) is excluded: each cube
+    /// is screened ([`Screen::rejects_cell`]) and, where it holds, split in 8 down to cubes of
+    /// the grid's depth `depth` (half side θ_max/3/2^depth), depth first, the ones outside the
+    /// ball skipped. `true` when every cube is rejected: with a cover, no admissible
+    /// orientation lies within θ_max. `false` (nothing proved) at the first cube of that depth
+    /// that holds, or after `budget` cells.
+    pub fn rejects_cubes(
+        &mut self,
+        s: &Setup,
+        p: &Vector3<f64>,
+        tol: f64,
+        cubes: &[(Vector3<f64>, f64)],
+        depth: usize,
+        budget: usize,
+    ) -> bool {
+        let theta = s.tilt_max * (1.0 + 1e-9);
+        // The half side of the last level, with room for the halvings' rounding.
+        let h_last = theta / 3.0 / (1u64 << depth) as f64 * (1.0 + 1e-6);
+        self.begin(s);
+        self.stack.clear();
+        for &(c, h) in cubes.iter().rev() {
+            self.stack.push((c, h, 0));
+        }
+        let mut lps = 0;
+        while let Some((c, h, _)) = self.stack.pop() {
+            if nearest_distance(&c, h) > theta {
+                continue;
+            }
+            lps += 1;
+            if lps > budget {
+                return false;
+            }
+            if self.rejects_cell(s, p, tol, &c, cube_chord(h)) {
+                continue;
+            }
+            if h <= h_last {
+                return false;
+            }
+            let q = h / 2.0;
+            for kc in children(&c, q).into_iter().rev() {
+                self.stack.push((kc, q, 0));
+            }
+        }
+        true
+    }
+
     /// Drops from `cubes` (all but the first, the cube a branch and bound stopped at) the
     /// ones that [`regular_cell`] proves: they hold no equilibrium a solver could accept,
     /// so a scan restricted to the rest finds what it finds in all of them.

@@ -493,7 +493,7 @@ impl FastSolver {
         // the scan would find nothing (the proof is sound), so it is spared; elsewhere the
         // scan runs as `screen-sqp`'s does, and its infeasible answers stay unproved.
         if let Some(screen) = self.deep.as_deref_mut()
-            && prove_deep(screen, s, p, tol)
+            && prove_deep_within(screen, s, p, tol, &self.cubes)
         {
             self.stats.deep += 1;
             self.stats.evals += evals;
@@ -610,11 +610,12 @@ fn polish(s: &Setup, p: &Vector3<f64>, tol: f64, e: Equilibrium, evals: &mut u64
 }
 
 /// The deeper branch and bounds of [`prove_deep`]: (splits of the 27 grid cubes, most
-/// cells), tried in turn. On the default grid they prove 117 of the 141 infeasible answers of
-/// arrangement 1207608 that the fast solver's own branch and bound (depth
-/// [`CELL_DEPTH`], [`CELL_BUDGET`] cells) leaves to the scan, adding about 0.6 s to the
-/// grid's 0.3 s.
-pub const DEEP_PROOF: [(usize, usize); 3] = [(2, 1_000), (3, 5_000), (4, 40_000)];
+/// cells), tried in turn. One level: a depth-first tree to depth 4 screens each cube once and
+/// proves, within its budget, whatever a shallower tree proves (levels 2, 3 and 4 in turn
+/// took 4.6 % more instructions for the same proofs on a unit). On the default grid it
+/// proves 117 of the 141 infeasible answers of arrangement 1207608 that the fast solver's
+/// own branch and bound (depth [`CELL_DEPTH`], [`CELL_BUDGET`] cells) leaves to the scan.
+pub const DEEP_PROOF: [(usize, usize); 1] = [(4, 40_000)];
 
 /// Whether a deeper branch and bound over the tilt ball ([`Screen::rejects_cells`] at each
 /// level of [`DEEP_PROOF`] in turn) proves that no admissible orientation within θ_max exists
@@ -631,6 +632,24 @@ pub fn prove_deep(screen: &mut Screen, s: &Setup, p: &Vector3<f64>, tol: f64) ->
         .any(|&(depth, budget)| screen.rejects_cells(s, p, tol, depth, budget))
 }
 
+/// [`prove_deep`] for the cubes a branch and bound left ([`Screen::uncertain_cells`]: the
+/// rest of the ball is proved empty), when there are any: the same deepest level and budget,
+/// without screening again the cubes already rejected. With no cubes (the branch and bound was
+/// skipped), [`prove_deep`] itself.
+pub fn prove_deep_within(
+    screen: &mut Screen,
+    s: &Setup,
+    p: &Vector3<f64>,
+    tol: f64,
+    cubes: &[(Vector3<f64>, f64)],
+) -> bool {
+    if cubes.is_empty() || !s.bounds_possible() {
+        return prove_deep(screen, s, p, tol);
+    }
+    let &(depth, budget) = DEEP_PROOF.last().expect("a level");
+    screen.rejects_cubes(s, p, tol, cubes, depth, budget)
+}
+
 /// Name of the default (fast) solver.
 pub const DEFAULT_SOLVER: &str = "screen-sqp";
 
@@ -642,7 +661,7 @@ pub const SOLVERS: &[(&str, &str)] = &[
     ),
     (
         "screen-sqp-proof",
-        "screen-sqp with a deeper branch and bound (27 cubes split 2, 3 then 4 times) at every point that would go to its scan, the scan spared where it proves: the same answers, most infeasible ones the scan would give then proved (summary.json infeasible_unproved counts the rest), about 2× the time of a search",
+        "screen-sqp with a deeper branch and bound (the 27 cubes split up to 4 times) at every point that would go to its scan, the scan spared where it proves: the same answers, most infeasible ones the scan would give then proved (summary.json infeasible_unproved counts the rest), about 2× the time of a search",
     ),
     (
         "reference",

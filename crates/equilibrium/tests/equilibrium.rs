@@ -5,6 +5,7 @@ use cablespace_equilibrium::agreement::{Rng, agreement};
 use cablespace_equilibrium::solver::{CELL_BUDGET, CELL_DEPTH};
 use cablespace_equilibrium::{
     FastSolver, Pose, ReferenceSolver, Screen, Setup, TiltSolver, examine, exp_so3, prove_deep,
+    prove_deep_within,
 };
 use cablespace_model::Robot;
 use nalgebra::{Vector3, Vector6};
@@ -176,24 +177,34 @@ fn the_deeper_branch_and_bound_proves_only_infeasible_points() {
     let s = Setup::new(&r, &r.arrangement(id).unwrap()).unwrap();
     let mut fast = FastSolver::new();
     let mut reference = ReferenceSolver::new();
-    let mut screen = Screen::new();
-    let (mut feasible, mut open, mut proved) = (0, 0, 0);
+    let (mut screen, mut bb, mut within) = (Screen::new(), Screen::new(), Screen::new());
+    let mut cubes = Vec::new();
+    let (mut feasible, mut open, mut proved, mut proved_within) = (0, 0, 0, 0);
     for i in 0..r.workspace.grid.len() {
         let p = r.workspace.grid.point(i);
         let before = fast.stats().unproved;
         let found = fast.solve(&s, &p, TOL).unwrap();
         let unproved = fast.stats().unproved > before;
         assert!(!(unproved && found.is_some()), "{p:?}");
+        // The cubes the fast branch and bound leaves, for the proof that starts from them.
+        let bb_proves = bb.uncertain_cells(&s, &p, TOL, CELL_DEPTH, CELL_BUDGET, &mut cubes);
         if found.is_some() {
             feasible += 1;
+            assert!(!bb_proves, "{id} at {p:?}");
             assert!(
-                !prove_deep(&mut screen, &s, &p, TOL),
+                !prove_deep(&mut screen, &s, &p, TOL)
+                    && !prove_deep_within(&mut within, &s, &p, TOL, &cubes),
                 "proved a feasible point infeasible: {id} at {p:?}"
             );
-        } else if unproved {
+        } else if unproved && !bb_proves {
             open += 1;
-            if prove_deep(&mut screen, &s, &p, TOL) {
-                proved += 1;
+            let (a, b) = (
+                prove_deep(&mut screen, &s, &p, TOL),
+                prove_deep_within(&mut within, &s, &p, TOL, &cubes),
+            );
+            proved += a as u32;
+            proved_within += b as u32;
+            if a || b {
                 assert!(
                     reference.solve(&s, &p, TOL).unwrap().is_none(),
                     "proved a point the reference finds feasible: {id} at {p:?}"
@@ -201,12 +212,19 @@ fn the_deeper_branch_and_bound_proves_only_infeasible_points() {
             }
         }
     }
-    println!("{feasible} feasible, {open} infeasible without a proof, {proved} then proved");
+    println!(
+        "{feasible} feasible, {open} infeasible without a proof, {proved} then proved \
+         ({proved_within} from the branch and bound's cubes)"
+    );
     assert!(
         feasible > 100 && open > 100,
         "{feasible} feasible, {open} open"
     );
     assert!(proved * 4 > open * 3, "{proved} of {open} proved");
+    assert!(
+        proved_within * 4 > open * 3,
+        "{proved_within} of {open} proved"
+    );
 }
 
 /// The certificate pool saves LPs without changing a verdict: a screen that pools the
