@@ -39,8 +39,8 @@ pub use pose::{Pose, exp_so3, log_so3, orthonormalize};
 pub use screen::Screen;
 pub use setup::Setup;
 pub use solver::{
-    DEEP_PROOF, DEFAULT_SOLVER, FastSolver, ReferenceSolver, SOLVERS, SolverStats, TiltSolver,
-    prove_deep, prove_deep_within, solver_by_name,
+    DEEP_BUDGET, DEEP_DEPTH, DEFAULT_SOLVER, FastSolver, ReferenceSolver, SOLVERS, SolverStats,
+    TiltSolver, prove_deep, prove_deep_within, solver_by_name,
 };
 pub use verify::{Equilibrium, examine};
 

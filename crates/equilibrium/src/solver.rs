@@ -609,27 +609,24 @@ fn polish(s: &Setup, p: &Vector3<f64>, tol: f64, e: Equilibrium, evals: &mut u64
     }
 }
 
-/// The deeper branch and bounds of [`prove_deep`]: (splits of the 27 grid cubes, most
-/// cells), tried in turn. One level: a depth-first tree to depth 4 screens each cube once and
-/// proves, within its budget, whatever a shallower tree proves (levels 2, 3 and 4 in turn
-/// took 4.6 % more instructions for the same proofs on a unit). On the default grid it
-/// proves 117 of the 141 infeasible answers of arrangement 1207608 that the fast solver's
-/// own branch and bound (depth [`CELL_DEPTH`], [`CELL_BUDGET`] cells) leaves to the scan.
-pub const DEEP_PROOF: [(usize, usize); 1] = [(4, 40_000)];
+/// Splits of the 27 grid cubes in the deeper branch and bound of [`prove_deep`]. One
+/// depth-first tree to this depth screens each cube once and proves, within its budget,
+/// whatever a shallower tree proves (depths 2, 3 and 4 in turn took 4.6 % more instructions
+/// for the same proofs on a unit). On the default grid it proves 117 of the 141 infeasible
+/// answers of arrangement 1207608 that the fast solver's own branch and bound (depth
+/// [`CELL_DEPTH`], [`CELL_BUDGET`] cells) leaves to the scan.
+pub const DEEP_DEPTH: usize = 4;
+/// Most cells of the deeper branch and bound of [`prove_deep`].
+pub const DEEP_BUDGET: usize = 40_000;
 
-/// Whether a deeper branch and bound over the tilt ball ([`Screen::rejects_cells`] at each
-/// level of [`DEEP_PROOF`] in turn) proves that no admissible orientation within θ_max exists
-/// at `p`: every cube of its tree rejected by the regularity test or the screen LP, both
-/// sound. `true` is a proof; `false` proves nothing. A point it proves has no admissible
-/// orientation, so a solver's scan finds none there either: run where a solver's own proofs
-/// failed, it changes no answer, it only adds a proof.
+/// Whether a deeper branch and bound over the tilt ball ([`Screen::rejects_cells`] to
+/// [`DEEP_DEPTH`] splits, at most [`DEEP_BUDGET`] cells) proves that no admissible orientation
+/// within θ_max exists at `p`: every cube of its tree rejected by the regularity test or the
+/// screen LP, both sound. `true` is a proof; `false` proves nothing. A point it proves has no
+/// admissible orientation, so a solver's scan finds none there either: run where a solver's
+/// own proofs failed, it changes no answer, it only adds a proof.
 pub fn prove_deep(screen: &mut Screen, s: &Setup, p: &Vector3<f64>, tol: f64) -> bool {
-    if !s.bounds_possible() {
-        return true;
-    }
-    DEEP_PROOF
-        .iter()
-        .any(|&(depth, budget)| screen.rejects_cells(s, p, tol, depth, budget))
+    !s.bounds_possible() || screen.rejects_cells(s, p, tol, DEEP_DEPTH, DEEP_BUDGET)
 }
 
 /// [`prove_deep`] for the cubes a branch and bound left ([`Screen::uncertain_cells`]: the
@@ -646,8 +643,7 @@ pub fn prove_deep_within(
     if cubes.is_empty() || !s.bounds_possible() {
         return prove_deep(screen, s, p, tol);
     }
-    let &(depth, budget) = DEEP_PROOF.last().expect("a level");
-    screen.rejects_cubes(s, p, tol, cubes, depth, budget)
+    screen.rejects_cubes(s, p, tol, cubes, DEEP_DEPTH, DEEP_BUDGET)
 }
 
 /// Name of the default (fast) solver.
