@@ -105,6 +105,7 @@ pub fn run(args: &ConfigArgs, samples: usize, cases: u64, seed: u64, json: bool)
             "algorithms": [{"name": "screen-sqp", "agree": a.agree, "disagree": a.disagree, "boundary": a.boundary,
                             "fast_lower": a.fast_lower, "both_feasible": a.feasible, "errors": a.errors,
                             "deep_proofs_checked": a.proofs_checked, "deep_proofs_contradicted": a.proofs_contradicted,
+                            "equilibria_checked_in_model": a.equilibria_checked, "unbalanced_in_model": a.unbalanced,
                             "passed": a.passed()}],
             "agreement_seconds": agreement_s,
         });
@@ -132,7 +133,7 @@ pub fn run(args: &ConfigArgs, samples: usize, cases: u64, seed: u64, json: bool)
             med_ref / med_fast.max(1e-12)
         );
         println!(
-            "agreement on {} cases ({:.1} s): {} agree ({} both feasible), {} disagree, {} boundary (±{}° or edge of admissibility), {} fast lower, {} errors; the deeper proof checked at {} feasible points, {} contradicted: {}",
+            "agreement on {} cases ({:.1} s): {} agree ({} both feasible), {} disagree, {} boundary (±{}° or edge of admissibility), {} fast lower, {} errors; the deeper proof checked at {} feasible points, {} contradicted; {} reported equilibria checked in the model's own equations, {} unbalanced: {}",
             a.cases,
             agreement_s,
             a.agree,
@@ -144,6 +145,8 @@ pub fn run(args: &ConfigArgs, samples: usize, cases: u64, seed: u64, json: bool)
             a.errors,
             a.proofs_checked,
             a.proofs_contradicted,
+            a.equilibria_checked,
+            a.unbalanced,
             if a.passed() { "passed" } else { "FAILED" }
         );
     }

@@ -1,7 +1,7 @@
 //! Equilibrium mode (docs/model.md §9) on hand-checked cases, stability, the screen's
 //! soundness and the fast solver's agreement with the reference.
 
-use cablespace_equilibrium::agreement::{Rng, agreement};
+use cablespace_equilibrium::agreement::{Rng, agreement, agreement_at, balances};
 use cablespace_equilibrium::solver::{CELL_BUDGET, CELL_DEPTH};
 use cablespace_equilibrium::{
     FastSolver, Pose, ReferenceSolver, Screen, Setup, TiltSolver, examine, exp_so3, prove_deep,
@@ -291,11 +291,82 @@ fn fast_agrees_with_the_reference() {
     println!("{a:?}");
     assert!(a.passed(), "{a:?}");
     assert_eq!(a.cases, 300);
-    // The deeper proof was tried where a solver accepted an orientation, and failed there.
+    // The deeper proof was tried where a solver accepted an orientation, and failed there;
+    // every reported equilibrium was checked in the model's own equations.
     assert!(
         a.proofs_checked >= a.feasible && a.proofs_checked > 0,
         "{a:?}"
     );
+    assert!(a.equilibria_checked >= 2 * a.feasible && a.feasible > 0, "{a:?}");
+}
+
+#[test]
+fn fast_agrees_with_the_reference_where_feasibility_ends() {
+    // Uniform points are nearly all infeasible (under 1 % both feasible at 10⁵ cases), so
+    // here the cases are where the plate's balance is decided: feasible grid points of the
+    // best arrangements, their grid neighbours, and points a random fraction of a grid step
+    // away from them.
+    let r = robot();
+    let g = &r.workspace.grid;
+    let n = g.divisions.map(|d| d as usize + 1);
+    let step = (g.max - g.min).component_div(&Vector3::new(
+        g.divisions[0] as f64,
+        g.divisions[1] as f64,
+        g.divisions[2] as f64,
+    ));
+    let mut fast = FastSolver::new();
+    let mut rng = Rng::new(23);
+    let mut cases = Vec::new();
+    for id in [1_193_928, 1_207_608, 1_194_006] {
+        let s = Setup::new(&r, &r.arrangement(id).unwrap()).unwrap();
+        let feasible: Vec<usize> = (0..g.len())
+            .filter(|&i| fast.solve(&s, &g.point(i), TOL).unwrap().is_some())
+            .collect();
+        assert!(feasible.len() > 40, "{id}: {} feasible", feasible.len());
+        for &i in feasible.iter().step_by(feasible.len() / 20) {
+            let p = g.point(i);
+            cases.push((id, p));
+            // A grid neighbour (the first of +x, +y, +z inside the grid), and a point a
+            // random fraction of a step away.
+            let c = [i % n[0], (i / n[0]) % n[1], i / (n[0] * n[1])];
+            if let Some(a) = (0..3).find(|&a| c[a] + 1 < n[a]) {
+                let stride = [1, n[0], n[0] * n[1]][a];
+                cases.push((id, g.point(i + stride)));
+            }
+            let jitter = Vector3::new(rng.unit() - 0.5, rng.unit() - 0.5, rng.unit() - 0.5);
+            cases.push((id, p + jitter.component_mul(&step)));
+        }
+    }
+    let a = agreement_at(
+        &r,
+        &mut FastSolver::new(),
+        &mut ReferenceSolver::new(),
+        &cases,
+        TOL,
+    )
+    .unwrap();
+    println!("{a:?}");
+    assert!(a.passed(), "{a:?}");
+    assert_eq!(a.cases as usize, cases.len());
+    // Both verdicts occur, and most cases are decided outside the boundary band.
+    assert!(a.feasible >= 40, "{a:?}");
+    assert!(a.agree.saturating_sub(a.feasible) >= 5, "{a:?}");
+    assert!(a.boundary * 4 < a.cases, "{a:?}");
+    assert!(a.equilibria_checked >= 2 * a.feasible, "{a:?}");
+    // The model's check is not vacuous: an equilibrium with one tension or the orientation
+    // moved is refused.
+    let (id, p) = cases[0];
+    let arr = r.arrangement(id).unwrap();
+    let s = Setup::new(&r, &arr).unwrap();
+    let e = fast.solve(&s, &p, TOL).unwrap().expect("a feasible case");
+    assert!(balances(&r, &arr, &p, &e, TOL));
+    let mut pulled = e;
+    pulled.tensions[6] += 1e-3 * r.tension_max;
+    assert!(!balances(&r, &arr, &p, &pulled, TOL));
+    let mut turned = e;
+    turned.phi.x += 1e-2;
+    turned.tilt = turned.phi.norm();
+    assert!(!balances(&r, &arr, &p, &turned, TOL));
 }
 
 /// The scans' light determinant (`Pose::g_normalised_at`, no pose built) is the pose's own
