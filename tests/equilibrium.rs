@@ -662,3 +662,91 @@ fn the_proving_solver_gives_the_same_files_with_fewer_unproved_points() {
         "{c2}"
     );
 }
+
+/// A two-point line through the mirror plane, where 2,003 of the reduced set's 120,960
+/// arrangements balance the plate at one point or both (3–4 s on 2 cores).
+const LINE: &[&str] = &[
+    "--mode",
+    "equilibrium",
+    "--set",
+    "cables.single_candidates=[\"R1\",\"R6\",\"R11\"]",
+    "--set",
+    "workspace.min=[0.0,-0.875,1.0]",
+    "--set",
+    "workspace.max=[0.0,-0.875,2.0]",
+    "--divisions",
+    "0,0,1",
+];
+
+fn line_search(dir: &std::path::Path, extra: &[&str]) -> std::process::Output {
+    let mut args = vec!["search", "--quiet", "--out", dir.to_str().unwrap()];
+    args.extend_from_slice(LINE);
+    args.extend_from_slice(extra);
+    cablespace(&args)
+}
+
+#[test]
+fn interrupted_equilibrium_shards_resume_and_merge_to_the_one_run_files() {
+    let tmp = tempfile::tempdir().unwrap();
+    let full = tmp.path().join("full");
+    // Three threads on two cores: the files do not depend on it.
+    let o = line_search(&full, &["--threads", "3"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let ranking = read(full.join("ranking.csv"));
+    let tilted = ranking
+        .lines()
+        .skip(1)
+        .filter(|l| !l.ends_with(','))
+        .count();
+    assert!(tilted > 1000, "{tilted} rows with a mean tilt");
+    let shards: Vec<_> = (0..3).map(|i| tmp.path().join(format!("s{i}"))).collect();
+    for (i, d) in shards.iter().enumerate() {
+        let shard = format!("{i}/3");
+        if i == 1 {
+            // Interrupted after one chunk (the test hook, as Ctrl-C would), then resumed:
+            // the checkpoint carries the tilt sums of the chunks done.
+            let o = line_search(
+                d,
+                &[
+                    "--shard",
+                    &shard,
+                    "--threads",
+                    "1",
+                    "--stop-after-chunks",
+                    "1",
+                ],
+            );
+            assert_eq!(o.status.code(), Some(130), "{}", stderr(&o));
+            assert!(d.join("checkpoint.bin").exists());
+            // Resuming with another θ_max is another search: refused.
+            let o = line_search(
+                d,
+                &[
+                    "--shard",
+                    &shard,
+                    "--resume",
+                    "--set",
+                    "workspace.tilt_max_deg=9.0",
+                ],
+            );
+            assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+            assert!(stderr(&o).contains("another search"), "{}", stderr(&o));
+            let o = line_search(d, &["--shard", &shard, "--resume"]);
+            assert!(o.status.success(), "{}", stderr(&o));
+        } else {
+            let o = line_search(d, &["--shard", &shard]);
+            assert!(o.status.success(), "{}", stderr(&o));
+        }
+    }
+    let merged = tmp.path().join("merged");
+    let mut args = vec!["merge", merged.to_str().unwrap()];
+    args.extend(shards.iter().map(|d| d.to_str().unwrap()));
+    let o = cablespace(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for f in ["ranking.csv", "best_workspace.csv"] {
+        assert_eq!(read(full.join(f)), read(merged.join(f)), "{f}");
+    }
+    let summary: serde_json::Value =
+        serde_json::from_str(&read(merged.join("summary.json"))).unwrap();
+    assert_eq!(summary["mode"], "equilibrium");
+}

@@ -96,33 +96,24 @@ fn built_in_robot_same_files_with_and_without_its_mirror() {
         assert_eq!(m["anchors"]["R1"], "R1");
         assert_eq!(m["loops"][1], "L2 -> L3 (strands swapped)");
     }
-    // Equilibrium mode on a small problem: the singles R6, R11 (a mirror pair) and a
-    // slice of the mirror plane.
+    // Equilibrium mode on a small problem: the singles R6, R11 (a mirror pair), all 40,320
+    // arrangements, on a line of the mirror plane where 1,067 of them balance the plate.
     let args = [
         "--mode",
         "equilibrium",
         "--set",
         "cables.single_candidates=[\"R6\",\"R11\"]",
         "--set",
-        "workspace.min=[0.0,-0.5,1.5]",
+        "workspace.min=[0.0,-0.875,1.0]",
         "--set",
-        "workspace.max=[0.0,0.5,2.5]",
+        "workspace.max=[0.0,-0.875,2.0]",
         "--divisions",
         "0,0,1",
-        "--top",
-        "20",
     ];
-    let (a, b) = (tmp.path().join("eq-sym"), tmp.path().join("eq-all"));
-    run(&a, &args);
-    let mut no = args.to_vec();
-    no.push("--no-symmetry");
-    run(&b, &no);
-    for f in ["ranking.csv", "best_workspace.csv"] {
-        assert_eq!(read(a.join(f)), read(b.join(f)), "equilibrium: {f}");
-    }
+    let (a, _) = same_with_and_without(tmp.path(), "equilibrium", &args, 2);
     let ranking = read(a.join("ranking.csv"));
     assert!(ranking.starts_with("rank,id,singles,exits,n_feasible,ratio,mean_tilt_deg\n"));
-    assert_eq!(ranking.lines().count(), 21);
+    assert_eq!(ranking.lines().count(), 40_321);
 }
 
 #[test]

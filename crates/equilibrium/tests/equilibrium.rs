@@ -297,7 +297,10 @@ fn fast_agrees_with_the_reference() {
         a.proofs_checked >= a.feasible && a.proofs_checked > 0,
         "{a:?}"
     );
-    assert!(a.equilibria_checked >= 2 * a.feasible && a.feasible > 0, "{a:?}");
+    assert!(
+        a.equilibria_checked >= 2 * a.feasible && a.feasible > 0,
+        "{a:?}"
+    );
 }
 
 #[test]
