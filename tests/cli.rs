@@ -253,3 +253,84 @@ fn the_cpu_level_cap_is_checked_and_changes_no_result() {
         assert_eq!(o, &outs[0]);
     }
 }
+
+#[test]
+fn a_full_stdout_is_an_error_and_a_device_out_stays_a_device() {
+    // Every command that prints: exit 1 and a message naming stdout, never a panic.
+    for args in [
+        &["arrangement", "5"][..],
+        &["preset", "ls2n-psw"],
+        &["preset"],
+        &["count"],
+        &["workspace", "0", "--divisions", "1"],
+    ] {
+        let full = std::fs::OpenOptions::new()
+            .write(true)
+            .open("/dev/full")
+            .expect("/dev/full");
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_cablespace"))
+            .args(args)
+            .stdout(full)
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {}", stderr(&o));
+        assert!(
+            stderr(&o).contains("error: stdout: "),
+            "{args:?}: {}",
+            stderr(&o)
+        );
+        assert!(!stderr(&o).contains("panicked"), "{args:?}");
+    }
+    // `--out` through a symbolic link replaces the file it points to and keeps the link; a
+    // FIFO (as /dev/null would be) is written through, not replaced by a regular file.
+    let tmp = tempfile::tempdir().unwrap();
+    let real = tmp.path().join("real.csv");
+    std::fs::write(&real, "old").unwrap();
+    let link = tmp.path().join("link.csv");
+    std::os::unix::fs::symlink(&real, &link).unwrap();
+    let o = cablespace(&[
+        "workspace",
+        "0",
+        "--divisions",
+        "1",
+        "--out",
+        link.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        std::fs::symlink_metadata(&link)
+            .unwrap()
+            .file_type()
+            .is_symlink()
+    );
+    assert!(read(&real).starts_with("x,y,z,"));
+    let fifo = tmp.path().join("fifo");
+    assert!(
+        std::process::Command::new("mkfifo")
+            .arg(&fifo)
+            .status()
+            .unwrap()
+            .success()
+    );
+    let reader = {
+        let fifo = fifo.clone();
+        std::thread::spawn(move || std::fs::read_to_string(fifo).unwrap())
+    };
+    let o = cablespace(&[
+        "workspace",
+        "0",
+        "--divisions",
+        "1",
+        "--out",
+        fifo.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(reader.join().unwrap().starts_with("x,y,z,"));
+    use std::os::unix::fs::FileTypeExt;
+    assert!(
+        std::fs::symlink_metadata(&fifo)
+            .unwrap()
+            .file_type()
+            .is_fifo()
+    );
+}

@@ -718,6 +718,31 @@ fn interrupted_equilibrium_shards_resume_and_merge_to_the_one_run_files() {
             );
             assert_eq!(o.status.code(), Some(130), "{}", stderr(&o));
             assert!(d.join("checkpoint.bin").exists());
+            // A checkpoint with values no search gives (its checksum made good again) is
+            // refused: an N_S above the grid's points, a negative tilt sum.
+            for edit in [0, 1] {
+                use cablespace::search::files::{read_checkpoint, write_checkpoint};
+                let copy = tmp.path().join(format!("edited{edit}"));
+                std::fs::create_dir(&copy).unwrap();
+                let ck = d.join("checkpoint.bin");
+                let bytes = std::fs::read(&ck).unwrap();
+                let hash = String::from_utf8(bytes[8..72].to_vec()).unwrap();
+                let total = u64::from_le_bytes(bytes[72..80].try_into().unwrap());
+                let chunk = u64::from_le_bytes(bytes[88..96].try_into().unwrap());
+                let mut state = read_checkpoint(&ck, &hash, total, chunk).unwrap();
+                let k = (0..state.counts.len())
+                    .find(|&k| state.counts[k] <= 2)
+                    .expect("a result in the checkpoint");
+                if edit == 0 {
+                    state.counts[k] = 1000;
+                } else {
+                    state.tilt_sums[k] = -1.0;
+                }
+                write_checkpoint(&copy.join("checkpoint.bin"), &hash, &state).unwrap();
+                let o = line_search(&copy, &["--shard", &shard, "--resume"]);
+                assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+                assert!(stderr(&o).contains("it is damaged"), "{}", stderr(&o));
+            }
             // Resuming with another θ_max is another search: refused.
             let o = line_search(
                 d,

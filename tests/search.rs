@@ -303,6 +303,28 @@ fn checkpoints_of_other_formats_or_inconsistent_ones_are_refused() {
     write_checkpoint(&path, &hash, &bad).unwrap();
     let r = reason(read_checkpoint(&path, &hash, total, chunk));
     assert!(r.contains("lacks results"), "{r}");
+    // Equilibrium mode's tilt sums are read back too.
+    let mut tilted = state.clone();
+    tilted.tilt_sums = (0..tilted.counts.len())
+        .map(|i| (i % 13) as f64 * 0.75)
+        .collect();
+    write_checkpoint(&path, &hash, &tilted).unwrap();
+    assert_eq!(read_checkpoint(&path, &hash, total, chunk).unwrap(), tilted);
+    // One byte edited anywhere (an N_S, a tilt sum, the elapsed time): the checksum refuses
+    // it.
+    let good = std::fs::read(&path).unwrap();
+    for at in [8 + 64 + 8 + 4 + 4 + 8 + 2, good.len() / 2, good.len() - 9] {
+        let mut edited = good.clone();
+        edited[at] ^= 0x10;
+        std::fs::write(&path, &edited).unwrap();
+        let r = reason(read_checkpoint(&path, &hash, total, chunk));
+        assert!(r.contains("checksum does not match"), "byte {at}: {r}");
+    }
+    // A checkpoint of version 02 (the same without the checksum) is still read.
+    let mut v02 = good[..good.len() - 8].to_vec();
+    v02[..8].copy_from_slice(b"CBSPCK02");
+    std::fs::write(&path, &v02).unwrap();
+    assert_eq!(read_checkpoint(&path, &hash, total, chunk).unwrap(), tilted);
 }
 
 /// Golden figures of a small reduced search (the paper's candidates R1, R6, R11, default

@@ -443,7 +443,7 @@ pub(crate) fn emit(bytes: &[u8], out: Option<&Path>) -> CmdResult {
         Some(path) => write_atomic(path, bytes).map_err(|e| Failure::input(format!("--out: {e}"))),
         None => {
             let mut so = std::io::stdout().lock();
-            match so.write_all(bytes) {
+            match so.write_all(bytes).and_then(|()| so.flush()) {
                 Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
                     Err(Failure::runtime(format!("stdout: {e}")))
                 }

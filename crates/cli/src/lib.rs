@@ -4,6 +4,21 @@
 //! that gave no verdict), 2 bad input (config, flags, results directory), 130 interrupted.
 #![deny(missing_docs)]
 
+/// `println!` for the commands' stdout, without the standard macro's panic when stdout
+/// cannot be written ([`stdout_write`]).
+macro_rules! println {
+    ($($arg:tt)*) => {
+        $crate::stdout_write(format_args!("{}\n", format_args!($($arg)*)))
+    };
+}
+
+/// `print!` likewise.
+macro_rules! print {
+    ($($arg:tt)*) => {
+        $crate::stdout_write(format_args!($($arg)*))
+    };
+}
+
 mod bench;
 mod bench_tilt;
 mod commands;
@@ -218,6 +233,22 @@ enum Command {
     /// settles to under those commands (its tilt is the parasitic inclination), with the
     /// tensions and the stability there. Summary on stderr.
     Trajectory(trajectory_cmd::TrajectoryArgs),
+}
+
+/// Writes to stdout for [`println!`] and [`print!`]. A reader that closed the pipe chose to
+/// stop reading: the process ends quietly with code 0. Any other write error (a full disk)
+/// ends it with a message naming stdout and code 1, instead of a panic. Output files are
+/// unaffected: they are written atomically elsewhere, never to stdout.
+fn stdout_write(args: std::fmt::Arguments<'_>) {
+    use std::io::Write;
+    let mut so = std::io::stdout().lock();
+    if let Err(e) = so.write_fmt(args).and_then(|()| so.flush()) {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            std::process::exit(0);
+        }
+        eprintln!("error: stdout: {e}");
+        std::process::exit(1);
+    }
 }
 
 /// Runs the CLI on the process arguments; returns the exit code.

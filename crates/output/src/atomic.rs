@@ -6,6 +6,11 @@
 //! old file in place. The temporary file lives in the target's directory so that the
 //! final rename does not cross file systems; it is removed when an [`AtomicFile`] is
 //! dropped without [`AtomicFile::commit`].
+//!
+//! A target that is a symbolic link is resolved first: the file it points to is replaced,
+//! and the link stays. A target that exists and is not a regular file (a device such as
+//! `/dev/null`, a FIFO) cannot be replaced by renaming without destroying it, so it is
+//! written through instead: no temporary file, and [`AtomicFile::commit`] only flushes.
 
 use std::fs::{self, File, OpenOptions};
 use std::io::{self, BufWriter, Seek, SeekFrom, Write};
@@ -45,6 +50,29 @@ pub struct AtomicFile {
     temp: PathBuf,
     writer: Option<BufWriter<File>>,
     committed: bool,
+    /// Written through (the target is a device or a FIFO): no temporary file, no rename.
+    direct: bool,
+}
+
+/// The file a write to `path` must replace: `path` itself, or for a symbolic link the file
+/// it points to (followed link by link, relative links against the link's directory).
+fn resolve(path: &Path) -> PathBuf {
+    let mut target = path.to_path_buf();
+    for _ in 0..40 {
+        match fs::symlink_metadata(&target) {
+            Ok(m) if m.file_type().is_symlink() => match fs::read_link(&target) {
+                Ok(link) => {
+                    target = match target.parent() {
+                        Some(d) if link.is_relative() => d.join(link),
+                        _ => link,
+                    };
+                }
+                Err(_) => break,
+            },
+            _ => break,
+        }
+    }
+    target
 }
 
 /// Distinguishes temporary files of one process (together with the process id).
@@ -54,9 +82,26 @@ impl AtomicFile {
     /// Creates a temporary file for writing `path`.
     ///
     /// Fails (naming `path`) if `path` has no file name or its directory does not exist or
-    /// is not writable. The target itself is neither read nor touched.
+    /// is not writable. The target itself is neither read nor touched (a device or FIFO is
+    /// opened for writing: see the [module docs](self)).
     pub fn create(path: impl AsRef<Path>) -> Result<Self, OutputError> {
-        let target = path.as_ref().to_path_buf();
+        let target = resolve(path.as_ref());
+        if let Ok(m) = fs::metadata(&target)
+            && !m.is_file()
+            && !m.is_dir()
+        {
+            let file = OpenOptions::new()
+                .write(true)
+                .open(&target)
+                .map_err(|e| OutputError::io("open", &target, e))?;
+            return Ok(AtomicFile {
+                temp: target.clone(),
+                target,
+                writer: Some(BufWriter::with_capacity(1 << 16, file)),
+                committed: false,
+                direct: true,
+            });
+        }
         let Some(name) = target.file_name() else {
             return Err(OutputError::io(
                 "create",
@@ -81,6 +126,7 @@ impl AtomicFile {
                         temp,
                         writer: Some(BufWriter::with_capacity(1 << 16, file)),
                         committed: false,
+                        direct: false,
                     });
                 }
                 Err(e) if e.kind() == io::ErrorKind::AlreadyExists => last_err = Some(e),
@@ -99,7 +145,7 @@ impl AtomicFile {
         &self.target
     }
 
-    /// The temporary file being written.
+    /// The temporary file being written (the target itself when it is written through).
     pub fn temp_path(&self) -> &Path {
         &self.temp
     }
@@ -118,6 +164,10 @@ impl AtomicFile {
         let file = writer
             .into_inner()
             .map_err(|e| OutputError::io("write", &self.target, e.into_error()))?;
+        if self.direct {
+            self.committed = true;
+            return Ok(());
+        }
         file.sync_all()
             .map_err(|e| OutputError::io("sync", &self.target, e))?;
         drop(file);
@@ -176,7 +226,7 @@ impl Seek for AtomicFile {
 
 impl Drop for AtomicFile {
     fn drop(&mut self) {
-        if !self.committed {
+        if !self.committed && !self.direct {
             drop(self.writer.take());
             let _ = fs::remove_file(&self.temp);
         }
@@ -193,6 +243,45 @@ mod tests {
             .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
             .filter(|n| n.ends_with(".tmp"))
             .collect()
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn symlinks_and_devices_are_written_through_not_replaced() {
+        let dir = tempfile::tempdir().unwrap();
+        let real = dir.path().join("real.csv");
+        fs::write(&real, "old\n").unwrap();
+        let link = dir.path().join("link.csv");
+        std::os::unix::fs::symlink("real.csv", &link).unwrap();
+        write_atomic(&link, b"new\n").unwrap();
+        assert!(
+            fs::symlink_metadata(&link)
+                .unwrap()
+                .file_type()
+                .is_symlink()
+        );
+        assert_eq!(fs::read(&real).unwrap(), b"new\n");
+        // A dangling link: the file it names is created.
+        let dangling = dir.path().join("dangling.csv");
+        std::os::unix::fs::symlink("made.csv", &dangling).unwrap();
+        write_atomic(&dangling, b"made\n").unwrap();
+        assert_eq!(fs::read(dir.path().join("made.csv")).unwrap(), b"made\n");
+        // A FIFO (as a device would be) stays one, and its reader gets the bytes.
+        let fifo = dir.path().join("fifo");
+        let made = std::process::Command::new("mkfifo").arg(&fifo).status();
+        if made.is_ok_and(|s| s.success()) {
+            let reader = {
+                let fifo = fifo.clone();
+                std::thread::spawn(move || fs::read(fifo).unwrap())
+            };
+            write_atomic(&fifo, b"through\n").unwrap();
+            assert_eq!(reader.join().unwrap(), b"through\n");
+            use std::os::unix::fs::FileTypeExt;
+            assert!(fs::symlink_metadata(&fifo).unwrap().file_type().is_fifo());
+        } else {
+            panic!("mkfifo is needed for this test");
+        }
+        assert!(temps_in(dir.path()).is_empty());
     }
 
     #[test]

@@ -447,6 +447,39 @@ impl TopK {
     }
 }
 
+/// Refuses a resumed state whose values no search of `eval` could have given: an N_S above
+/// the grid's points, a tilt sum outside [0, N_S·θ_max], an elapsed time that is not a
+/// finite duration (the checkpoint's checksum catches damage; this catches the rest).
+fn check_resumed(eval: &Evaluator, state: &SearchState) -> Result<(), SearchError> {
+    let np = eval.grid().len() as u32;
+    let theta = eval.robot().workspace.tilt_max_deg;
+    let bad = |what: String| {
+        Err(SearchError::Options(format!(
+            "the checkpoint holds {what}: it is damaged; start afresh in another --out"
+        )))
+    };
+    if !(state.elapsed.is_finite() && state.elapsed >= 0.0) {
+        return bad(format!("an elapsed time of {} s", state.elapsed));
+    }
+    for (k, &c) in state.counts.iter().enumerate() {
+        if c > np && c != PENDING && c != PRUNED && c != ORBIT {
+            return bad(format!(
+                "N_S = {c} at position {k}, above the grid's {np} points"
+            ));
+        }
+        if let Some(&t) = state.tilt_sums.get(k) {
+            // A pruned arrangement keeps the sum of the points it had solved.
+            let n = if c <= np { c } else { np } as f64;
+            if !(t >= 0.0 && t <= n * theta * (1.0 + 1e-9)) {
+                return bad(format!(
+                    "a tilt sum of {t}° at position {k} for N_S = {c} (θ_max = {theta}°)"
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
 /// Runs (or continues) the search of `state` with `eval`.
 pub fn run(
     eval: &Evaluator,
@@ -462,11 +495,18 @@ pub fn run(
         let arr = eval.robot().arrangement(0).map_err(SearchError::Options)?;
         Setup::new(eval.robot(), &arr).map_err(|e| SearchError::Options(e.to_string()))?;
         if state.tilt_sums.len() != state.counts.len() {
+            if state.done.iter().any(|&d| d) {
+                return Err(SearchError::Options(
+                    "the checkpoint has no tilt sums, yet this is an equilibrium-mode search:                      it is damaged; start afresh in another --out"
+                        .into(),
+                ));
+            }
             state.tilt_sums = vec![0.0; state.counts.len()];
         }
     } else {
         by_name(&opts.algorithm).map_err(|e| SearchError::Options(e.to_string()))?;
     }
+    check_resumed(eval, &state)?;
     if opts.top == Some(0) {
         return Err(SearchError::Options("--top must be at least 1".into()));
     }

@@ -1,19 +1,31 @@
 //! The checkpoint of a search (`checkpoint.bin`): which chunks are done and the N_S of
 //! their arrangements, so that `--resume` continues to the files of an uninterrupted run.
 //!
-//! Layout (little endian): magic `CBSPCK02`, the run hash (64 hex bytes), total (u64),
+//! Layout (little endian): magic `CBSPCK03`, the run hash (64 hex bytes), total (u64),
 //! shard index and count (u32 each), chunk length (u64), elapsed seconds (f64), tests (u64),
 //! the number of chunks (u64) and one done flag (u8) per chunk, the number of arrangements
 //! (u64) and one N_S (u32, [`PENDING`] when not evaluated) per arrangement; in equilibrium
-//! mode then one tilt sum (f64, degrees) per arrangement.
+//! mode then one tilt sum (f64, degrees) per arrangement; last the FNV-1a 64 checksum (u64)
+//! of everything before it, so that a damaged or edited file is refused. Version 02, the
+//! same without the checksum, is still read.
 
 use super::FilesError;
 use crate::search::{PENDING, SearchState, Shard};
 use cablespace_output::atomic::write_atomic;
 use std::path::Path;
 
-/// Version 02: chunks of `chunk_len` ids, recorded in the header (version 01 had 32).
-const CHECKPOINT_MAGIC: &[u8; 8] = b"CBSPCK02";
+/// Version 03: version 02 with a checksum at the end.
+const CHECKPOINT_MAGIC: &[u8; 8] = b"CBSPCK03";
+/// Version 02: chunks of `chunk_len` ids, recorded in the header (version 01 had 32); no
+/// checksum.
+const CHECKPOINT_MAGIC_02: &[u8; 8] = b"CBSPCK02";
+
+/// FNV-1a, 64 bits.
+fn fnv1a(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
+        (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3)
+    })
+}
 
 /// Writes the checkpoint of `state` atomically.
 pub fn write_checkpoint(path: &Path, hash: &str, state: &SearchState) -> Result<(), FilesError> {
@@ -38,6 +50,8 @@ pub fn write_checkpoint(path: &Path, hash: &str, state: &SearchState) -> Result<
             b.extend_from_slice(&t.to_le_bytes());
         }
     }
+    let sum = fnv1a(&b);
+    b.extend_from_slice(&sum.to_le_bytes());
     write_atomic(path, &b)?;
     Ok(())
 }
@@ -54,7 +68,19 @@ pub fn read_checkpoint(
         path: path.to_path_buf(),
         reason: reason.to_string(),
     };
-    let b = std::fs::read(path).map_err(|e| corrupt(&format!("cannot read: {e}")))?;
+    let mut b = std::fs::read(path).map_err(|e| corrupt(&format!("cannot read: {e}")))?;
+    if b.starts_with(CHECKPOINT_MAGIC) {
+        let Some(body) = b.len().checked_sub(8) else {
+            return Err(corrupt("truncated checkpoint"));
+        };
+        let sum = u64::from_le_bytes(b[body..].try_into().expect("8 bytes"));
+        if sum != fnv1a(&b[..body]) {
+            return Err(corrupt(
+                "its checksum does not match: the file is damaged or was edited",
+            ));
+        }
+        b.truncate(body);
+    }
     let mut pos = 0usize;
     let mut take = |n: usize| -> Result<&[u8], FilesError> {
         let s = b
@@ -64,7 +90,7 @@ pub fn read_checkpoint(
         Ok(s)
     };
     let magic = take(8)?;
-    if magic != CHECKPOINT_MAGIC {
+    if magic != CHECKPOINT_MAGIC && magic != CHECKPOINT_MAGIC_02 {
         return Err(corrupt(if magic.starts_with(b"CBSPCK") {
             "a checkpoint of another cablespace version (other work units): start the search \
              afresh in another --out"
