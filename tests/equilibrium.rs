@@ -194,6 +194,31 @@ fn bad_equilibrium_input_is_refused() {
             ],
             "tilt_max_deg",
         ),
+        // Accepted by the config (0 < θ_max ≤ 90°), refused by the equilibrium mode beyond
+        // the limit where the solvers' agreement is measured.
+        (
+            vec![
+                "workspace",
+                "0",
+                "--mode",
+                "equilibrium",
+                "--set",
+                "workspace.tilt_max_deg=30",
+            ],
+            "`workspace.tilt_max_deg` = 30 is above 20°",
+        ),
+        (
+            vec![
+                "search",
+                "--mode",
+                "equilibrium",
+                "--set",
+                "workspace.tilt_max_deg=90",
+                "--out",
+                "/tmp/never-written-eq",
+            ],
+            "`workspace.tilt_max_deg` = 90 is above 20°",
+        ),
         (
             vec![
                 "workspace",

@@ -46,6 +46,9 @@ def test_bad_equilibrium_input() -> None:
         Robot.preset("ls2n-psw").with_set("workspace.tilt_max_deg", 0.0)
     with pytest.raises(ValueError, match="algorithm"):
         Robot.preset("ls2n-psw").workspace(0, mode="equilibrium", divisions=1, algorithm="seidel-any")
+    wide = Robot.preset("ls2n-psw").with_set("workspace.tilt_max_deg", 45.0)
+    with pytest.raises(ValueError, match="tilt_max_deg` = 45 is above 20"):
+        wide.workspace(0, mode="equilibrium", divisions=1)
     few = Robot.preset("ls2n-psw").with_set("cables.singles", 1)
     with pytest.raises(ValueError, match="effective cables"):
         few.workspace(0, mode="equilibrium", divisions=1)

@@ -98,6 +98,8 @@ def test_workspace_bad_arguments(robot: cablespace.Robot) -> None:
         robot.workspace(0, divisions=100_000)
     with pytest.raises(ValueError, match="tol"):
         robot.workspace(0, tol=-1.0)
+    with pytest.raises(ValueError, match="must be at most 0.001"):
+        robot.workspace(0, tol=1.0)
     with pytest.raises(ValueError, match="out of range"):
         robot.workspace(robot.count())
 

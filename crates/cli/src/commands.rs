@@ -370,7 +370,7 @@ fn tilt_workspace(
     mcap: Option<&Path>,
 ) -> CmdResult {
     let id = arr.id;
-    cablespace_equilibrium::Setup::new(robot, arr)
+    cablespace_equilibrium::Setup::for_search(robot, arr)
         .map_err(|e| Failure::input(format!("--mode: {e}")))?;
     let mut solver = cablespace_equilibrium::solver_by_name(algorithm).map_err(Failure::input)?;
     let ws = cablespace_search::workspace::tilt_workspace(eval, arr, solver.as_mut())

@@ -37,7 +37,7 @@ pub mod verify;
 
 pub use pose::{Pose, exp_so3, log_so3, orthonormalize};
 pub use screen::Screen;
-pub use setup::Setup;
+pub use setup::{Setup, TILT_MAX_SUPPORTED_DEG};
 pub use solver::{
     DEEP_BUDGET, DEEP_DEPTH, DEFAULT_SOLVER, FastSolver, ReferenceSolver, SOLVERS, SolverStats,
     TiltSolver, prove_deep, prove_deep_within, solver_by_name,

@@ -55,7 +55,30 @@ pub struct Setup {
     pub up: Vector3<f64>,
 }
 
+/// The largest `workspace.tilt_max_deg` (degrees) the workspace and the search accept in
+/// equilibrium mode. The solvers' scans sample the tilt ball with a fixed number of rays and
+/// steps, so their samples spread apart as θ_max grows: `cablespace bench equilibrium
+/// --cases 20000 --set workspace.tilt_max_deg=T` gave 0 disagreements with the reference at
+/// 10° (also at 10⁵ cases) and 20°, and 1 at 30°, 45°, 60° and 90° (2,000 cases there).
+/// Beyond this limit a point's verdict could be wrong, so such a config is refused.
+pub const TILT_MAX_SUPPORTED_DEG: f64 = 20.0;
+
 impl Setup {
+    /// [`Setup::new`] for the equilibrium mode's workspace and search: also refuses a
+    /// `workspace.tilt_max_deg` above [`TILT_MAX_SUPPORTED_DEG`] (trajectories, which
+    /// predict the tilt without a limit, use [`Setup::new`]).
+    pub fn for_search(robot: &Robot, arr: &Arrangement) -> Result<Setup, EquilibriumError> {
+        let t = robot.workspace.tilt_max_deg;
+        if t > TILT_MAX_SUPPORTED_DEG {
+            return Err(EquilibriumError::Unsupported(format!(
+                "`workspace.tilt_max_deg` = {t} is above {TILT_MAX_SUPPORTED_DEG}°, the largest \
+                 tilt limit at which the solvers' agreement with the reference is measured \
+                 (their scans of the tilt ball grow too sparse beyond it)"
+            )));
+        }
+        Setup::new(robot, arr)
+    }
+
     /// The setup of arrangement `arr` of `robot`. Equilibrium mode needs 5 ≤ n_eff ≤
     /// [`MAX_EFF`]: with 5 effective cables the plate balances on a surface of orientations,
     /// with more on a region ([`crate::region`]); with fewer it balances only on curves or

@@ -286,7 +286,7 @@ impl PyRobot {
             },
         )?;
         if mode == Mode::Equilibrium {
-            cablespace_equilibrium::Setup::new(&self.robot, &arr)
+            cablespace_equilibrium::Setup::for_search(&self.robot, &arr)
                 .map_err(|e| Error::value(format!("mode: {e}")))?;
         }
         let robot = Arc::clone(&self.robot);

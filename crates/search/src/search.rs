@@ -493,7 +493,7 @@ pub fn run(
     if equilibrium {
         solver_by_name(&opts.algorithm).map_err(|e| SearchError::Options(e.to_string()))?;
         let arr = eval.robot().arrangement(0).map_err(SearchError::Options)?;
-        Setup::new(eval.robot(), &arr).map_err(|e| SearchError::Options(e.to_string()))?;
+        Setup::for_search(eval.robot(), &arr).map_err(|e| SearchError::Options(e.to_string()))?;
         if state.tilt_sums.len() != state.counts.len() {
             if state.done.iter().any(|&d| d) {
                 return Err(SearchError::Options(

@@ -103,13 +103,33 @@ pub fn algorithm_for(mode: Mode, name: Option<&str>) -> Result<String, String> {
     }
 }
 
-/// A tolerance in newtons: a finite number ≥ 0.
+/// The largest boundary tolerance of a workspace or a search, as a fraction of t_max: the
+/// band |s*| < tol·t_max is for rounding; a wider one would count clearly infeasible points
+/// (tensions newtons beyond their bounds) as feasible.
+pub const MAX_TOL: f64 = 1e-3;
+
+/// The boundary tolerance of a workspace or a search (`--tol`, a fraction of t_max): a
+/// finite number in [0, [`MAX_TOL`]].
 pub fn parse_tol(s: &str) -> Result<f64, String> {
     let tol: f64 = s
         .trim()
         .parse()
         .map_err(|_| format!("`{s}` is not a number"))?;
-    check_tol(tol)
+    check_boundary_tol(tol)
+}
+
+/// Checks the boundary tolerance of a workspace or a search: [`check_tol`], and at most
+/// [`MAX_TOL`].
+pub fn check_boundary_tol(tol: f64) -> Result<f64, String> {
+    let tol = check_tol(tol)?;
+    if tol > MAX_TOL {
+        return Err(format!(
+            "must be at most {MAX_TOL} (a fraction of cables.tension_max: the band is for \
+             rounding, and a wider one counts points with tensions beyond their bounds as \
+             feasible), got {tol}"
+        ));
+    }
+    Ok(tol)
 }
 
 /// Checks a tolerance: finite and ≥ 0.
@@ -190,7 +210,7 @@ pub struct Requested {
     pub divisions: Option<[u32; 3]>,
     /// Algorithm name or alias.
     pub algorithm: Option<String>,
-    /// Boundary tolerance (N).
+    /// Boundary tolerance (a fraction of t_max).
     pub tol: Option<f64>,
     /// Worker threads.
     pub threads: Option<usize>,
@@ -209,7 +229,7 @@ pub struct RunSettings {
     pub grid: Grid,
     /// Algorithm name, as requested (it enters the run key).
     pub algorithm: String,
-    /// Boundary tolerance (N).
+    /// Boundary tolerance (a fraction of t_max).
     pub tol: f64,
     /// Worker threads (`None`: all cores).
     pub threads: Option<usize>,
@@ -231,7 +251,7 @@ impl Requested {
         };
         let algorithm = algorithm_for(mode, self.algorithm.as_deref())
             .map_err(|m| SettingError::new(Setting::Algorithm, m))?;
-        let tol = check_tol(self.tol.unwrap_or(DEFAULT_TOL))
+        let tol = check_boundary_tol(self.tol.unwrap_or(DEFAULT_TOL))
             .map_err(|m| SettingError::new(Setting::Tol, m))?;
         let positive = |setting: Setting, v: Option<usize>| match v {
             Some(0) => Err(SettingError::new(
@@ -343,6 +363,7 @@ mod tests {
         assert_eq!(parse_divisions("2,1,0"), Ok([2, 1, 0]));
         assert!(parse_divisions("1,2").is_err());
         assert!(parse_tol("-1").is_err() && parse_tol("x").is_err());
+        assert!(parse_tol("1e-3").is_ok() && parse_tol("0.0011").is_err());
         assert_eq!(parse_tol("1e-6"), Ok(1e-6));
         assert!(parse_positive("0").is_err() && parse_positive("-2").is_err());
         assert_eq!(parse_positive(" 3 "), Ok(3));

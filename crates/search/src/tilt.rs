@@ -27,7 +27,7 @@ pub struct TiltError {
 /// The setup of `arr`; an unsupported robot is an error at the grid's first point.
 pub(crate) fn setup_of(eval: &Evaluator, arr: &Arrangement) -> Result<Setup, TiltError> {
     let g = eval.grid();
-    Setup::new(eval.robot(), arr).map_err(|source| TiltError {
+    Setup::for_search(eval.robot(), arr).map_err(|source| TiltError {
         point: 0,
         x: g.min.x,
         y: g.min.y,
