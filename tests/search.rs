@@ -161,7 +161,15 @@ fn merged_shards_equal_one_run() {
                     r[0], r[1], r[2], "A1 A2 A3 A4 A5 A6 A7 A8", r[4], r[5]
                 )
             }),
-            "best arrangement",
+            "are not those of arrangement",
+        ),
+        (
+            edit(4, &|r| {
+                let exits: Vec<&str> = r[3].split(' ').collect();
+                let twice = format!("{} {}", exits[0], exits[..7].join(" "));
+                format!("{},{},{},{},{},{}", r[0], r[1], r[2], twice, r[4], r[5])
+            }),
+            "line 5: the singles",
         ),
     ];
     for (k, (text, needle)) in bad.iter().enumerate() {
@@ -182,6 +190,66 @@ fn merged_shards_equal_one_run() {
         assert_eq!(o.status.code(), Some(2), "case {k}: {}", stderr(&o));
         assert!(stderr(&o).contains(needle), "case {k}: {}", stderr(&o));
         assert!(!out.join("ranking.csv").exists(), "case {k}");
+    }
+    // A shard whose summary carries another config, or whose best grid is not the best
+    // arrangement's (a row cut off, a verdict flipped), is refused, nothing written.
+    let copies = |tag: &str| -> Vec<std::path::PathBuf> {
+        dirs.iter()
+            .enumerate()
+            .map(|(i, d)| {
+                let c = tmp.path().join(format!("{tag}{i}"));
+                std::fs::create_dir(&c).unwrap();
+                for f in ["summary.json", "ranking.csv", "best_workspace.csv"] {
+                    std::fs::copy(d.join(f), c.join(f)).unwrap();
+                }
+                c
+            })
+            .collect()
+    };
+    let merge_of = |parts: &[std::path::PathBuf], out: &str| {
+        let out = tmp.path().join(out);
+        let mut args = vec!["merge".to_string(), out.display().to_string()];
+        args.extend(parts.iter().map(|d| d.display().to_string()));
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        (cablespace(&args), out)
+    };
+    let cfg = copies("cfg");
+    let summary = read(cfg[2].join("summary.json"));
+    let edited = summary.replacen("tension_max", "tension_max ", 1);
+    assert_ne!(summary, edited);
+    std::fs::write(cfg[2].join("summary.json"), edited).unwrap();
+    let (o, out) = merge_of(&cfg, "out-cfg");
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("config_toml differs"), "{}", stderr(&o));
+    assert!(!out.join("ranking.csv").exists());
+    for (tag, change) in [
+        (
+            "cut",
+            &(|t: &str| t[..t.trim_end().rfind('\n').unwrap() + 1].to_string())
+                as &dyn Fn(&str) -> String,
+        ),
+        ("flip", &|t: &str| {
+            // The first point's verdict flipped.
+            let mut lines: Vec<String> = t.lines().map(String::from).collect();
+            let mut f: Vec<String> = lines[1].split(',').map(String::from).collect();
+            f[3] = if f[3] == "1" { "0" } else { "1" }.into();
+            lines[1] = f.join(",");
+            lines.join("\n") + "\n"
+        }),
+    ] {
+        let parts = copies(tag);
+        for d in &parts {
+            let ws = read(d.join("best_workspace.csv"));
+            std::fs::write(d.join("best_workspace.csv"), change(&ws)).unwrap();
+        }
+        let (o, out) = merge_of(&parts, &format!("out-{tag}"));
+        assert_eq!(o.status.code(), Some(2), "{tag}: {}", stderr(&o));
+        assert!(
+            stderr(&o).contains("not the grid of best arrangement"),
+            "{tag}: {}",
+            stderr(&o)
+        );
+        assert!(!out.join("ranking.csv").exists(), "{tag}");
     }
 }
 

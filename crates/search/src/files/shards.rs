@@ -30,6 +30,25 @@ pub fn merge(out: &Path, dirs: &[PathBuf]) -> Result<Summary, FilesError> {
         })?);
     }
     let hash = summaries[0].run.hash.clone();
+    // One robot for every shard: the config text is part of the run, and it decodes the ids
+    // of the rows below.
+    for (d, sm) in dirs.iter().zip(&summaries).skip(1) {
+        if sm.config_toml != summaries[0].config_toml {
+            return Err(FilesError::Corrupt {
+                path: d.join(SUMMARY),
+                reason: format!(
+                    "its config_toml differs from {}'s: a shard of another robot",
+                    dirs[0].join(SUMMARY).display()
+                ),
+            });
+        }
+    }
+    let robot = cablespace_model::Robot::from_toml(&summaries[0].config_toml).map_err(|e| {
+        FilesError::Corrupt {
+            path: dirs[0].join(SUMMARY),
+            reason: format!("its config_toml is not a valid robot: {e}"),
+        }
+    })?;
     let mut parts: Vec<(&str, Shard)> = Vec::new();
     for (d, s) in dirs.iter().zip(&summaries) {
         let shard: Shard = s.run.shard.parse().map_err(|_| FilesError::Corrupt {
@@ -132,6 +151,34 @@ pub fn merge(out: &Path, dirs: &[PathBuf]) -> Result<Summary, FilesError> {
                 )));
             }
             prev = Some((n, id));
+            // The names are the id's own (an edited row, or a row of another robot, is not).
+            let names = robot.arrangement(id).ok().is_some_and(|arr| {
+                let singles = arr.anchors[2 * robot.loops.len()..]
+                    .iter()
+                    .map(|&k| robot.anchors[k].name.as_str());
+                let exits = arr.exits.iter().map(|&e| robot.exits[e].name.as_str());
+                f[2].split(' ').eq(singles) && f[3].split(' ').eq(exits)
+            });
+            if !names {
+                return Err(corrupt(format!(
+                    "line {line}: the singles `{}` and exits `{}` are not those of arrangement {id}",
+                    f[2], f[3]
+                )));
+            }
+            if fields == 7 {
+                // The mean tilt: empty exactly when no point is feasible, else in [0, θ_max].
+                let theta = robot.workspace.tilt_max_deg;
+                let fits = match f[6] {
+                    "" => n == 0,
+                    t => n > 0 && t.parse::<f64>().is_ok_and(|t| (0.0..=theta).contains(&t)),
+                };
+                if !fits {
+                    return Err(corrupt(format!(
+                        "line {line}: mean tilt `{}` does not fit N_S = {n} and θ_max = {theta}°",
+                        f[6]
+                    )));
+                }
+            }
             match seen.get_mut(id as usize) {
                 None => {
                     return Err(corrupt(format!(
@@ -173,6 +220,39 @@ pub fn merge(out: &Path, dirs: &[PathBuf]) -> Result<Summary, FilesError> {
     }
     let top = summaries[0].top;
     let rows = crate::merge::merge_rows(rows, |r| (r.0, r.1), top);
+    // The best arrangement's grid, checked before anything is written.
+    let best = match rows.first() {
+        None => None,
+        Some(&(n, id, from, _)) => {
+            let path = dirs[from].join(BEST_WORKSPACE);
+            let bytes = std::fs::read(&path).map_err(|e| FilesError::Dir {
+                path: dirs[from].clone(),
+                reason: format!("no {BEST_WORKSPACE} for best arrangement {id} ({e})"),
+            })?;
+            // The best arrangement's own grid: one row per point, N_S of them feasible.
+            let text = String::from_utf8_lossy(&bytes);
+            let mut lines = text.lines();
+            let header_ok = lines
+                .next()
+                .is_some_and(|h| h.starts_with("x,y,z,feasible,"));
+            let (mut rows_seen, mut feasible) = (0u64, 0u64);
+            for l in lines {
+                rows_seen += 1;
+                feasible += (l.split(',').nth(3) == Some("1")) as u64;
+            }
+            let points = summaries[from].grid.points as u64;
+            if !header_ok || rows_seen != points || feasible != u64::from(n) {
+                return Err(FilesError::Corrupt {
+                    path,
+                    reason: format!(
+                        "not the grid of best arrangement {id}: {rows_seen} rows with {feasible} \
+                     feasible, expected {points} with N_S = {n}"
+                    ),
+                });
+            }
+            Some(bytes)
+        }
+    };
     std::fs::create_dir_all(out).map_err(|e| FilesError::Dir {
         path: out.to_path_buf(),
         reason: format!("cannot create: {e}"),
@@ -205,13 +285,8 @@ pub fn merge(out: &Path, dirs: &[PathBuf]) -> Result<Summary, FilesError> {
         }
         f.commit()?;
     }
-    if let Some(&(_, id, from, _)) = rows.first() {
-        let bytes =
-            std::fs::read(dirs[from].join(BEST_WORKSPACE)).map_err(|e| FilesError::Dir {
-                path: dirs[from].clone(),
-                reason: format!("no {BEST_WORKSPACE} for best arrangement {id} ({e})"),
-            })?;
-        write_atomic(out.join(BEST_WORKSPACE), &bytes)?;
+    if let Some(bytes) = &best {
+        write_atomic(out.join(BEST_WORKSPACE), bytes)?;
     }
     // Summary: the first shard's, with counts summed.
     let mut merged = summaries[0].clone();
