@@ -201,3 +201,27 @@ fn split_certificates_are_sound_on_other_columns() {
         cases.len()
     );
 }
+
+/// A robot whose exits all coincide: the plate cannot be balanced anywhere but where the
+/// cables happen to line up with the weight, and most margins are −∞. Those cases are
+/// decided (infeasible beyond any band) and compared, not set aside as boundary.
+#[test]
+fn infinite_margins_are_compared_not_set_aside() {
+    let sets: Vec<cablespace::model::Override> = (0..8)
+        .map(|j| format!("exit[{j}].position=[0.0,0.0,3.9]").parse().unwrap())
+        .collect();
+    let r = robot().with_overrides(&sets).unwrap();
+    let mut generator = Generator::new(&r, &MODES, 5, DEFAULT_TOL);
+    let mut referee = Referee::new(&[], DEFAULT_TOL).unwrap();
+    for _ in 0..600 {
+        referee.check(&generator.next_case());
+    }
+    let rep = referee.report();
+    println!("{rep}");
+    assert!(rep.passed(), "{rep}");
+    assert!(rep.reference_verdicts[1] > 500, "{rep}");
+    for a in &rep.algorithms {
+        assert!(a.boundary * 10 < rep.cases, "{}: {rep}", a.name);
+        assert!(a.agree > 500, "{}: {rep}", a.name);
+    }
+}

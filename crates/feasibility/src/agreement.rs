@@ -231,7 +231,13 @@ impl Referee {
         };
         // Absolute tolerance, and the reference's own accuracy.
         let delta = tol * p.t_max;
-        let zone = 1e-6 * s_ref.abs() + 1e-8 * p.t_max;
+        // (An infinite margin — no tensions at all balance the plate — is decided: its zone
+        // is the absolute part alone, or every comparison with it would be skipped.)
+        let zone = if s_ref.is_finite() {
+            1e-6 * s_ref.abs()
+        } else {
+            0.0
+        } + 1e-8 * p.t_max;
         let v_ref = Verdict::from_margin(s_ref, delta);
         rep.reference_verdicts[match v_ref {
             Verdict::Feasible => 0,
