@@ -184,6 +184,19 @@ fn bad_arguments_exit_2_with_a_clear_message() {
     assert_input_error(&["bench", "equilibrium", "--cases", "0"], "--cases");
     assert_input_error(&["bench", "agreement", "--cases", "0"], "--cases");
     assert_input_error(&["bench", "feasibility", "--samples", "0"], "--samples");
+    // Equilibrium mode has its own bench; bench feasibility times every algorithm.
+    assert_input_error(
+        &["bench", "feasibility", "--mode", "equilibrium"],
+        "cablespace bench equilibrium",
+    );
+    assert_input_error(
+        &["bench", "agreement", "--mode", "equilibrium"],
+        "cablespace bench equilibrium",
+    );
+    assert_input_error(
+        &["bench", "feasibility", "--algorithm", "reference"],
+        "takes no --algorithm",
+    );
     assert_input_error(&["frobnicate"], "unrecognized subcommand");
 }
 

@@ -136,9 +136,20 @@ fn feasibility(
     if samples == 0 {
         return Err(Failure::input("--samples: must be at least 1"));
     }
+    if eval_args.algorithm.is_some() {
+        return Err(Failure::input(
+            "--algorithm: bench feasibility times every algorithm; it takes no --algorithm",
+        ));
+    }
     let robot = load_robot(config)?;
     let s = resolve(&robot, eval_args, Default::default())?;
     let (mode, grid, tol) = (s.mode, s.grid, s.tol);
+    if mode == Mode::Equilibrium {
+        return Err(Failure::input(
+            "--mode: bench feasibility times the fixed-orientation algorithms (platform, \
+             hybrid); for the equilibrium mode's solvers run `cablespace bench equilibrium`",
+        ));
+    }
     let eval = Evaluator::new(&robot, mode, &grid, tol);
     let total = robot.arrangements().count();
     let n_arr = samples.div_ceil(grid.len()).max(1);
@@ -378,6 +389,12 @@ fn agreement(
         ],
         None => vec![Mode::Platform, Mode::Hybrid],
     };
+    if modes.contains(&Mode::Equilibrium) {
+        return Err(Failure::input(
+            "--mode: bench agreement compares the fixed-orientation algorithms (platform, \
+             hybrid); the equilibrium mode's agreement is `cablespace bench equilibrium`",
+        ));
+    }
     // Blocks of cases with seeds derived from --seed, run in parallel and summed: the
     // result does not depend on the thread count.
     const BLOCK: usize = 5_000;
