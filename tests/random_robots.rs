@@ -100,6 +100,7 @@ proptest! {
             }
             let rep = referee.report();
             prop_assert!(rep.passed(), "{mode} mode: {rep}");
+            prop_assert!(rep.reference_verdicts[2] * 2 < rep.cases, "{mode} mode: {rep}");
         }
     }
 }
@@ -215,5 +216,17 @@ fn check_edge(what: &str, robot: &Robot) {
         }
         let rep = referee.report();
         assert!(rep.passed(), "{what}, {mode} mode: {rep}");
+        // Most cases are decided, not set aside as boundary: the edge is compared.
+        for a in &rep.algorithms {
+            assert!(
+                a.boundary * 2 < rep.cases,
+                "{what}, {mode} mode, {}: {rep}",
+                a.name
+            );
+        }
+        assert!(
+            rep.reference_verdicts[2] * 2 < rep.cases,
+            "{what}, {mode} mode: {rep}"
+        );
     }
 }

@@ -7,6 +7,9 @@ use cablespace::search::{Evaluator, workspace};
 
 fn check(robot: &Robot, mode: Mode, ids: &[u64]) {
     let eval = Evaluator::new(robot, mode, &robot.workspace.grid, DEFAULT_TOL);
+    // Points compared, and the reference's verdicts among them: most points are compared
+    // (only the reference's own boundary band is set aside), and both verdicts occur.
+    let (mut compared, mut total, mut verdicts) = (0usize, 0usize, [0usize; 2]);
     for &id in ids {
         let arr = robot.arrangement(id).unwrap();
         let mut reference = cablespace::feasibility::by_name("reference").unwrap();
@@ -16,10 +19,12 @@ fn check(robot: &Robot, mode: Mode, ids: &[u64]) {
             let w = workspace(&eval, &arr, algo.as_mut()).unwrap();
             for i in 0..w.points.len() {
                 assert!(!w.margin[i].is_nan());
-                if r.margin[i].abs() < eval.tol_newtons() || w.margin[i].abs() < eval.tol_newtons()
-                {
+                total += 1;
+                if r.margin[i].abs() < eval.tol_newtons() {
                     continue;
                 }
+                compared += 1;
+                verdicts[r.feasible[i] as usize] += 1;
                 assert_eq!(
                     w.feasible[i], r.feasible[i],
                     "{} vs reference: arrangement {id}, {mode} mode, point {i} {:?}: margins {} / {}",
@@ -38,6 +43,14 @@ fn check(robot: &Robot, mode: Mode, ids: &[u64]) {
             }
         }
     }
+    assert!(
+        compared * 100 >= total * 99,
+        "{mode}: {compared} of {total} points compared"
+    );
+    assert!(
+        verdicts[0] > 0 && verdicts[1] > 0,
+        "{mode}: verdicts {verdicts:?}"
+    );
 }
 
 /// The built-in robot on a 7 × 7 × 7 grid (343 points).
