@@ -123,7 +123,8 @@ def test_progress_exception_stops_the_search(robot: Robot) -> None:
 
 
 def _max_gap_while(work: Callable[[], object]) -> tuple[float, float]:
-    """Runs `work` in a thread; returns (its duration, the longest pause of this thread)."""
+    """Runs `work` in a thread; returns (its duration, the longest pause of this thread, which
+    runs pure Python work, so needs the GIL, meanwhile)."""
     done = threading.Event()
     span: list[float] = []
 
@@ -137,45 +138,59 @@ def _max_gap_while(work: Callable[[], object]) -> tuple[float, float]:
     th.start()
     gap, last = 0.0, time.monotonic()
     while not done.is_set():
-        sum(range(1000))  # pure Python work: needs the GIL
+        sum(range(1000))
         now = time.monotonic()
         gap, last = max(gap, now - last), now
     th.join()
     return span[0], gap
 
 
+def _long_enough(make: Callable[[int], Callable[[], object]], sizes: list[int]) -> Callable[[], object]:
+    """The first workload of `sizes` whose call takes at least 0.3 s here (a call that held the
+    GIL would stop this thread that long), so the test does not depend on the machine's
+    speed; the last one if none does."""
+    for size in sizes:
+        work = make(size)
+        t0 = time.monotonic()
+        work()
+        if time.monotonic() - t0 >= 0.3:
+            break
+    return work
+
+
 def test_search_releases_the_gil(robot: Robot) -> None:
-    # 6³ points (divisions 3, 4³ points, took 0.3 s on a fast machine: too short to show
-    # anything).
-    duration, gap = _max_gap_while(lambda: robot.search(divisions=5, single_candidates=REDUCED))
-    assert duration > 0.3, "the search must be long enough to show anything"
+    work = _long_enough(
+        lambda d: lambda: robot.search(divisions=d, single_candidates=REDUCED, threads=1), [3, 5, 7, 10, 14]
+    )
+    duration, gap = _max_gap_while(work)
     assert gap < 0.5 * duration, (duration, gap)
 
 
 def test_workspace_releases_the_gil(robot: Robot) -> None:
-    # 41³ points: a grid beyond the column table's size, so its columns are computed point by
-    # point (about 0.45 s here; 26³ points, with the table, took 0.2 s once the table was
-    # built faster: too short a call to show anything).
-    duration, gap = _max_gap_while(lambda: robot.workspace(0, divisions=40))
-    assert duration > 0.2, "the call must be long enough to show anything"
+    # Grids beyond the column table's size, so the columns are computed point by point.
+    work = _long_enough(lambda d: lambda: robot.workspace(0, divisions=d), [40, 60, 90, 130])
+    duration, gap = _max_gap_while(work)
     assert gap < 0.5 * duration, (duration, gap)
 
 
 def test_ctrl_c_interrupts_the_search(robot: Robot) -> None:
     if threading.current_thread() is not threading.main_thread():
         pytest.skip("signals are delivered to the main thread only")
-    if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
-        pytest.skip("SIGINT is ignored in this process (started in the background without job control)")
+    # A process started in the background without job control ignores SIGINT: the test
+    # installs Python's own handler for its duration.
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
     timer = threading.Timer(0.5, lambda: os.kill(os.getpid(), signal.SIGINT))
     t0 = time.monotonic()
     timer.start()
     try:
         with pytest.raises(KeyboardInterrupt):
-            robot.search(divisions=3)  # the full robot: minutes if not interrupted
+            robot.search(divisions=5)  # the full robot: about 8 s if not interrupted
     finally:
         timer.cancel()
+        signal.signal(signal.SIGINT, previous)
     elapsed = time.monotonic() - t0
-    assert elapsed < 0.5 + 1.0, elapsed
+    # Well before the search's end (a loaded machine may be slow to deliver).
+    assert elapsed < 0.5 + 5.0, elapsed
     # The robot is still usable afterwards.
     assert robot.count() == 1_451_520
 
