@@ -200,19 +200,28 @@ def test_feasible_scales_outside_the_supported_ranges_are_refused(robot: cablesp
     with pytest.raises(ValueError, match="band: the largest .W_SW. entry"):
         cablespace.feasible(**dict(kw, band=tiny))
     # Within the ranges, the same problem in other units (force rows, lengths, the band's
-    # rows each scaled) keeps its verdict, for every algorithm.
+    # rows each scaled) keeps its verdict, for every algorithm: an infeasible problem and a
+    # feasible one (the hybrid workspace's point of largest margin).
+    ws = robot.workspace(1207608, mode="hybrid")
+    best = int(np.argmax(ws.margin))
+    assert ws.feasible[best] and ws.margin[best] > 0.1
+    good = robot.problem(1207608, ws.points[best], mode="hybrid")
+    assert cablespace.feasible(**good).verdict == "feasible"
     rng = np.random.default_rng(3)
-    for _ in range(20):
-        sf, sm, sb = 10 ** rng.uniform(-2.9, 2.9), 10 ** rng.uniform(-6, 6), 10 ** rng.uniform(-7, 7)
-        W2, w2 = W.copy(), w.copy()
-        W2[:3] *= sf
-        w2[:3] *= sf
-        W2[3:] *= sm
-        w2[3:] *= sm
-        k = sb * sm
-        band = (np.asarray(w_sw) * k, np.asarray(m_e) * k, mu * k, r_d * k)
-        for name, _ in cablespace.algorithms():
-            if name == "reference":
-                continue
-            v = cablespace.feasible(**dict(kw, W=W2, w=w2, band=band), algorithm=name)
-            assert v.verdict == "infeasible", (name, sf, sm, sb)
+    for case, expected in [(kw, "infeasible"), (good, "feasible")]:
+        W, w = np.asarray(case["W"]), np.asarray(case["w"])
+        w_sw, m_e, mu, r_d = case["band"]
+        for _ in range(20):
+            sf, sm, sb = 10 ** rng.uniform(-2.9, 2.9), 10 ** rng.uniform(-6, 6), 10 ** rng.uniform(-7, 7)
+            W2, w2 = W.copy(), w.copy()
+            W2[:3] *= sf
+            w2[:3] *= sf
+            W2[3:] *= sm
+            w2[3:] *= sm
+            k = sb * sm
+            band = (np.asarray(w_sw) * k, np.asarray(m_e) * k, mu * k, r_d * k)
+            for name, _ in cablespace.algorithms():
+                if name == "reference":
+                    continue
+                v = cablespace.feasible(**dict(case, W=W2, w=w2, band=band), algorithm=name)
+                assert v.verdict == expected, (name, sf, sm, sb)
