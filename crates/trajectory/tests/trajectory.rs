@@ -216,3 +216,59 @@ fn trajectories_refuse_other_than_five_effective_cables() {
     let err = run(&r, &arr, &traj, 10.0).unwrap_err();
     assert!(err.to_string().contains("cables.singles"), "{err}");
 }
+
+/// The stability test's curvature (`verify::curvature`, the Hessian of the Lagrangian along
+/// the free motion ν) is the second difference of the potential along the locked-length
+/// curve through the equilibrium: at verified equilibria of the fast solver (tilted ones,
+/// stable and unstable), the pose moved by ±h along ν and projected back onto the locked
+/// effective lengths ([`Settler::project`]) has (U₊ − 2U₀ + U₋)/h² equal to the curvature.
+#[test]
+fn the_curvature_is_the_second_difference_of_the_potential_along_the_locked_lengths() {
+    use cablespace_equilibrium::{FastSolver, TiltSolver, examine};
+    let r = robot();
+    let arr = r.arrangement(ID).unwrap();
+    let s = Setup::new(&r, &arr).unwrap();
+    let mut fast = FastSolver::new();
+    let g = &r.workspace.grid;
+    let (mut checked, mut tilted) = (0, 0);
+    for i in (0..g.len()).step_by(7) {
+        let p = g.point(i);
+        let Some(e) = fast.solve(&s, &p, 1e-5).unwrap() else {
+            continue;
+        };
+        // The equilibrium, and points of its surface away from it (unstable ones too): the
+        // level orientation at the same position, when it balances.
+        for phi in [e.phi, Vector3::zeros()] {
+            let Some(eq) = examine(&s, &p, &phi) else {
+                continue;
+            };
+            let rot = exp_so3(&phi) * s.r0;
+            let pose = Pose::at(&s, &p, &rot).unwrap();
+            let locked = Settler::new(&s, pose.effective_lengths(&s));
+            let nu = pose.free_motion().unwrap();
+            let u0 = pose.potential(&s, &p);
+            let h = 1e-4;
+            let mut u = [0.0; 2];
+            for (k, sign) in [1.0, -1.0].into_iter().enumerate() {
+                let d = nu * (sign * h);
+                let p1 = p + Vector3::new(d[0], d[1], d[2]) * s.length;
+                let r1 = exp_so3(&Vector3::new(d[3], d[4], d[5])) * rot;
+                let (p2, _, pose2) = locked.project(&p1, &r1).expect("on the curve");
+                u[k] = pose2.potential(&s, &p2);
+            }
+            let second = (u[0] - 2.0 * u0 + u[1]) / (h * h);
+            let scale = s.force * s.length;
+            assert!(
+                (second - eq.curvature).abs() <= 1e-3 * eq.curvature.abs() + 1e-6 * scale,
+                "point {i}, φ {phi:?}: second difference {second}, curvature {}",
+                eq.curvature
+            );
+            checked += 1;
+            tilted += (phi.norm() > 1e-3) as u32;
+        }
+    }
+    assert!(
+        checked >= 10 && tilted >= 5,
+        "{checked} checked, {tilted} tilted"
+    );
+}
