@@ -379,7 +379,9 @@ class TrajectoryResult:
 
     @property
     def status(self) -> list[str]:
-        """Per sample: "ok", "slack", "over", "unstable" or "lost"."""
+        """Per sample: "ok", "slack", "over", "unstable", "lost" or "jump" (the rest pose turned
+        by more than about 3°, or moved far more than the command, in one sample: the plate
+        snapped to another branch)."""
 
     @property
     def cables(self) -> list[str]: ...
@@ -545,7 +547,10 @@ def feasible(
     """One wrench-feasibility test on one's own matrices (GIL released)."""
 
 def algorithms() -> list[tuple[str, str]]:
-    """(name, description) of every feasibility algorithm."""
+    """(name, description) of every fixed-orientation feasibility algorithm (platform and
+    hybrid modes). The equilibrium mode's solvers are not listed: ``screen-sqp``,
+    ``screen-sqp-proof`` and its own ``reference`` (a dense scan) are passed as
+    ``algorithm=`` with ``mode="equilibrium"``."""
 
 def presets() -> list[tuple[str, str]]:
     """(name, description) of every built-in robot."""

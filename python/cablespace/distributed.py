@@ -35,8 +35,13 @@ workspace), whatever the number of shards, workers or threads.
 - **Shard size.** In hybrid and platform modes a task starts with empty certificate pools
   (24 certificates per grid point and thread); warming them up costs about 11 ms per shard
   on the default grid (measured with pools of 16: one-chunk shards cost +9.5 % CPU over one
-  shard), so keep shards of ten chunks or more there. In equilibrium mode a chunk is minutes
-  of work and one chunk per shard is fine.
+  shard), so keep shards of ten chunks or more there. In equilibrium mode a chunk of 720
+  orbit representatives is about 16 s of work on one core (the README's equilibrium table),
+  and one chunk per shard is fine. With the symmetry reduction the chunks are uneven: of the
+  built-in robot's 2,016, 992 hold 720 representatives, 32 hold 384 and 992 none (their
+  arrangements are the others' images), so about half the one-chunk shards are empty.
+  ``plan.shard_size(i, n)`` counts the ids in a shard's chunks (720 for an empty one-chunk
+  shard too), not the representatives it evaluates.
 - **Faults.** A task that raises (a solver with no verdict, a bad plan) re-raises its
   exception here, with its own type (``ConfigError``, ``ValueError``, ``RuntimeError``),
   not a wrapper. A shard whose workers keep dying is given up by Dask after

@@ -40,7 +40,7 @@ pub struct PyTrajectory {
     /// Whether each settled pose is stable, shape (N,).
     #[pyo3(get)]
     stable: Py<PyArray1<bool>>,
-    /// ``"ok"``, ``"slack"``, ``"over"``, ``"unstable"`` or ``"lost"`` per sample.
+    /// ``"ok"``, ``"slack"``, ``"over"``, ``"unstable"``, ``"lost"`` or ``"jump"`` per sample.
     #[pyo3(get)]
     status: Vec<&'static str>,
     /// Cable names, cable order.
