@@ -302,15 +302,18 @@ fn a_full_stdout_is_an_error_and_a_device_out_stays_a_device() {
     std::fs::write(&real, "old").unwrap();
     let link = tmp.path().join("link.csv");
     std::os::unix::fs::symlink(&real, &link).unwrap();
-    let o = cablespace(&[
-        "workspace",
-        "0",
-        "--divisions",
-        "1",
-        "--out",
-        link.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    let to = |path: &std::path::Path| {
+        let o = cablespace(&[
+            "workspace",
+            "0",
+            "--divisions",
+            "1",
+            "--out",
+            path.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+    };
+    to(&link);
     assert!(
         std::fs::symlink_metadata(&link)
             .unwrap()
@@ -330,15 +333,7 @@ fn a_full_stdout_is_an_error_and_a_device_out_stays_a_device() {
         let fifo = fifo.clone();
         std::thread::spawn(move || std::fs::read_to_string(fifo).unwrap())
     };
-    let o = cablespace(&[
-        "workspace",
-        "0",
-        "--divisions",
-        "1",
-        "--out",
-        fifo.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    to(&fifo);
     assert!(reader.join().unwrap().starts_with("x,y,z,"));
     use std::os::unix::fs::FileTypeExt;
     assert!(

@@ -383,6 +383,23 @@ mod tests {
         }
     }
 
+    /// An error path that root meets too: the target's parent is a regular file.
+    #[test]
+    fn error_names_the_path_when_the_parent_is_a_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let file = dir.path().join("plain");
+        fs::write(&file, "x").unwrap();
+        let path = file.join("f.csv");
+        let err = write_atomic(&path, b"x").unwrap_err();
+        assert_eq!(err.path(), path);
+        assert!(
+            err.to_string().contains(&path.display().to_string()),
+            "{err}"
+        );
+        assert_eq!(fs::read_to_string(&file).unwrap(), "x");
+        assert!(temps_in(dir.path()).is_empty());
+    }
+
     #[test]
     fn path_without_file_name_is_an_error() {
         let err = AtomicFile::create("/").unwrap_err();
