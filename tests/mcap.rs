@@ -159,6 +159,27 @@ fn an_unwritable_scene_path_is_refused_before_the_search() {
         assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
         assert!(stderr(&o).contains(needle), "{}", stderr(&o));
         assert!(!out.exists(), "the search ran");
+        // `workspace` and `trajectory` alike, before any output.
+        let m = mcap.to_str().unwrap();
+        for args in [
+            &["workspace", "0", "--divisions", "1", "--mcap", m][..],
+            &[
+                "workspace",
+                "0",
+                "--divisions",
+                "1",
+                "--mode",
+                "equilibrium",
+                "--mcap",
+                m,
+            ],
+            &["trajectory", "0", "--builtin", "paper-t1", "--mcap", m],
+        ] {
+            let o = cablespace(args);
+            assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+            assert!(stderr(&o).contains(needle), "{args:?}: {}", stderr(&o));
+            assert!(o.stdout.is_empty(), "{args:?}: output before the refusal");
+        }
     }
     let left: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
     assert!(left.is_empty(), "{left:?}");

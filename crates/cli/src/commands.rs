@@ -246,6 +246,10 @@ pub fn workspace(
         tol,
         ..
     } = resolve(&robot, eval_args, Requested::default())?;
+    // A scene file that cannot be written is bad input, refused before any output.
+    if let Some(path) = mcap {
+        crate::mcap_out::check_writable(path)?;
+    }
     let eval = Evaluator::new(&robot, mode, &grid, tol);
     let arr = robot.arrangement(id).map_err(Failure::input)?;
     if mode == Mode::Equilibrium {

@@ -87,6 +87,9 @@ pub fn run(a: &TrajectoryArgs) -> CmdResult {
     // Refused before any solve: a rate × duration beyond MAX_SAMPLES would not fit in memory.
     traj.periods(a.rate)
         .map_err(|e| Failure::input(format!("--rate: {e}")))?;
+    if let Some(path) = &a.mcap {
+        crate::mcap_out::check_writable(path)?;
+    }
     let arr = robot.arrangement(id).map_err(Failure::input)?;
     if a.level {
         return level(a, &robot, &arr, &traj);

@@ -671,7 +671,7 @@ fn check_supported_ranges(ct: &ConfigText, r: &Robot) -> Result<(), ConfigError>
         return e(
             "cables.tension_min",
             format!(
-                "(t_max − t_min) / t_max = {:.3e} is below the supported minimum \
+                "(t_max − t_min) / t_max = {:e} is below the supported minimum \
                  {TENSION_WIDTH_MIN:e} (t_min = {t_min}, t_max = {t_max})",
                 (t_max - t_min) / t_max
             ),
