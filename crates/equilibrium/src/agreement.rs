@@ -163,8 +163,9 @@ impl Agreement {
 /// Whether `e`, reported at `p` for arrangement `arr`, is an equilibrium in the robot
 /// model's own equations, computed apart from the solvers (their [`crate::Pose`] is not
 /// used): at the orientation R = exp(φ) R0,
-/// - the plate's wrench Σ t_i [u_i ; (R b_i) × u_i] + w_g(R) vanishes within
-///   10⁻⁶ t_max (the model's cable columns, [`Robot::cable_column_rotated`]);
+/// - the plate's wrench Σ t_i [u_i ; (R b_i) × u_i] + w_g(R) vanishes: its force within
+///   10⁻⁶ F and its moment within 10⁻⁶ F·D, F = max(t_max, m|g|) and D the frame's
+///   diagonal (the model's cable columns, [`Robot::cable_column_rotated`]);
 /// - the sphere's moment R (m_e¹ + Σ_l r_d (t_a − t_b) A_l) vanishes within 10⁻⁶ t_max · r_d
 ///   (each loop's strands, docs/model.md §9);
 /// - every strand tension lies in [t_min − tol, t_max + tol];
@@ -191,8 +192,11 @@ pub fn balances(
     let f = robot.gravity * robot.mass;
     let m = (rot * robot.center_of_mass).cross(&f);
     w += Vector6::new(f.x, f.y, f.z, m.x, m.y, m.z);
-    let scale = robot.tension_max;
-    let plate = w.norm() <= 1e-6 * scale;
+    // Forces against the largest force involved, moments against it times the frame's size.
+    let scale = robot.tension_max.max(f.norm());
+    let size = (robot.frame_max - robot.frame_min).norm();
+    let plate = w.fixed_rows::<3>(0).norm() <= 1e-6 * scale
+        && w.fixed_rows::<3>(3).norm() <= 1e-6 * scale * size;
     let map = rot * robot.wrist.moment_map();
     let mut sphere = rot * robot.wrist.external_moment;
     for l in 0..robot.loops.len().min(3) {

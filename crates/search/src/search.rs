@@ -497,7 +497,8 @@ pub fn run(
         if state.tilt_sums.len() != state.counts.len() {
             if state.done.iter().any(|&d| d) {
                 return Err(SearchError::Options(
-                    "the checkpoint has no tilt sums, yet this is an equilibrium-mode search:                      it is damaged; start afresh in another --out"
+                    "the checkpoint has no tilt sums, yet this is an equilibrium-mode search: it is \
+                     damaged; start afresh in another --out"
                         .into(),
                 ));
             }
