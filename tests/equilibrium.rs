@@ -299,6 +299,34 @@ fn trajectory_columns_summary_mcap_and_bad_input() {
     for t in ["/tf", "/scene/cables", "/workspace", "/tilt"] {
         assert!(topics.contains(t), "{topics:?}");
     }
+    // The summary's counts are the file's: Trajectory 2, where the plate goes slack and
+    // snaps.
+    let o = cablespace(&["trajectory", "1207608", "--builtin", "paper-t2"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8(o.stdout.clone()).unwrap();
+    let col = text
+        .lines()
+        .next()
+        .unwrap()
+        .split(',')
+        .position(|c| c == "status")
+        .unwrap();
+    let count = |word: &str| {
+        text.lines()
+            .skip(1)
+            .filter(|l| l.split(',').nth(col) == Some(word))
+            .count()
+    };
+    let summary = format!(
+        "samples slack {}, over {}, unstable {}, lost {}, jumps {}",
+        count("slack"),
+        count("over"),
+        count("unstable"),
+        count("lost"),
+        count("jump")
+    );
+    assert!(stderr(&o).contains(&summary), "{summary}: {}", stderr(&o));
+    assert!(count("jump") >= 1 && count("slack") >= 100, "{summary}");
     let bad = dir.path().join("bad.toml");
     std::fs::write(
         &bad,

@@ -272,3 +272,77 @@ fn the_curvature_is_the_second_difference_of_the_potential_along_the_locked_leng
         "{checked} checked, {tilted} tilted"
     );
 }
+
+/// Every sample's status says what its settled pose is, on the paper's Trajectory 2 for
+/// arrangement 1207608 (the README's example, where the plate goes slack and snaps): `ok`
+/// in bounds and stable, `slack` below t_min, `over` above t_max, `jump` a rest pose that
+/// turned by more than 0.05 rad (or moved more than 10× the command) in one sample; every
+/// other sample turns by less.
+#[test]
+fn trajectory_statuses_match_their_settled_poses() {
+    use cablespace_equilibrium::log_so3;
+    let r = robot();
+    let arr = r.arrangement(ID).unwrap();
+    let rows = run(
+        &r,
+        &arr,
+        &Trajectory::builtin("paper-t2", &r).unwrap(),
+        100.0,
+    )
+    .unwrap();
+    let n = r.cable_count();
+    let mut counts = std::collections::BTreeMap::new();
+    for (k, row) in rows.iter().enumerate() {
+        let st = &row.settled;
+        *counts.entry(st.status.as_str()).or_insert(0u32) += 1;
+        let t = &st.tensions[..n];
+        let (lo, hi) = t
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+                (a.min(x), b.max(x))
+            });
+        let turn = (k > 0).then(|| {
+            let prev = &rows[k - 1].settled;
+            let moved = (st.p - prev.p).norm();
+            let cmd = (row.position - rows[k - 1].position).norm();
+            (
+                log_so3(&(st.rot * prev.rot.transpose())).norm(),
+                moved > 10.0 * cmd + 1e-3,
+            )
+        });
+        match st.status {
+            Status::Ok => {
+                assert!(
+                    lo >= r.tension_min - 1e-6 && hi <= r.tension_max + 1e-6,
+                    "t = {}",
+                    row.t
+                );
+                assert!(st.curvature > 0.0, "t = {}", row.t);
+            }
+            Status::Slack => assert!(lo < r.tension_min, "t = {}: {t:?}", row.t),
+            Status::Over => assert!(hi > r.tension_max, "t = {}: {t:?}", row.t),
+            Status::Jump => {
+                let (turn, far) = turn.expect("not the first sample");
+                assert!(turn > 0.05 || far, "t = {}: turned {turn} rad", row.t);
+            }
+            Status::Unstable | Status::Lost => {}
+        }
+        if st.status != Status::Jump
+            && let Some((turn, far)) = turn
+            && rows[k - 1].settled.status != Status::Lost
+        {
+            assert!(
+                turn <= 0.05 && !far,
+                "t = {}: turned {turn} rad unmarked",
+                row.t
+            );
+        }
+    }
+    println!("{counts:?}");
+    assert!(counts.get("jump").copied().unwrap_or(0) >= 1, "{counts:?}");
+    assert!(
+        counts.get("slack").copied().unwrap_or(0) >= 100,
+        "{counts:?}"
+    );
+    assert!(counts.get("ok").copied().unwrap_or(0) >= 100, "{counts:?}");
+}
