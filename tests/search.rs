@@ -278,9 +278,40 @@ fn interrupted_search_resumes_to_the_same_files() {
     let o = search(&part, &heavy);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("pass --resume"), "{}", stderr(&o));
-    let o = search(&part, &["--mode", "hybrid", "--divisions", "3", "--resume"]);
-    assert_eq!(o.status.code(), Some(2));
-    assert!(stderr(&o).contains("another search"), "{}", stderr(&o));
+    // Any other input the run hash covers: another grid, mode, algorithm, tolerance, --top,
+    // or config.
+    for other in [
+        &["--mode", "hybrid", "--divisions", "3"][..],
+        &["--mode", "platform", "--divisions", "2"],
+        &[
+            "--mode",
+            "hybrid",
+            "--divisions",
+            "2",
+            "--algorithm",
+            "seidel-2d",
+        ],
+        &["--mode", "hybrid", "--divisions", "2", "--tol", "1e-6"],
+        &["--mode", "hybrid", "--divisions", "2", "--top", "5"],
+        &[
+            "--mode",
+            "hybrid",
+            "--divisions",
+            "2",
+            "--set",
+            "wrist.moment_tolerance=0.05",
+        ],
+    ] {
+        let mut args = other.to_vec();
+        args.push("--resume");
+        let o = search(&part, &args);
+        assert_eq!(o.status.code(), Some(2), "{other:?}: {}", stderr(&o));
+        assert!(
+            stderr(&o).contains("another search"),
+            "{other:?}: {}",
+            stderr(&o)
+        );
+    }
     // Resumed, and interrupted again on two threads: at least 2 more chunks done.
     let mut again = heavy.to_vec();
     again.extend(["--resume", "--threads", "2", "--stop-after-chunks", "2"]);
@@ -298,6 +329,49 @@ fn interrupted_search_resumes_to_the_same_files() {
     let o = search(&part, &last);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(stderr(&o).contains("already complete"), "{}", stderr(&o));
+}
+
+/// A search killed outright (SIGKILL: no handler runs) after its periodic checkpoint resumes
+/// to the uninterrupted run's files.
+#[cfg(unix)]
+#[test]
+fn a_killed_search_resumes_from_its_periodic_checkpoint() {
+    let tmp = tempfile::tempdir().unwrap();
+    let full = tmp.path().join("full");
+    let part = tmp.path().join("part");
+    let heavy = ["--mode", "hybrid", "--divisions", "4", "--threads", "1"];
+    ok(search(&full, &heavy));
+    let mut args = vec!["search", "--quiet", "--out", part.to_str().unwrap()];
+    args.extend_from_slice(crate::SMALL);
+    args.extend_from_slice(&heavy);
+    args.extend(["--checkpoint-every", "0.2"]);
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_cablespace"))
+        .args(&args)
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    // Killed once a checkpoint is there (written atomically, so complete), unless the
+    // search ends first.
+    let checkpoint = part.join("checkpoint.bin");
+    let start = std::time::Instant::now();
+    while !checkpoint.exists() && start.elapsed().as_secs() < 60 {
+        if child.try_wait().unwrap().is_some() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let _ = child.kill();
+    child.wait().unwrap();
+    if part.join("ranking.csv").exists() {
+        panic!("the search ended before it could be killed: make it longer");
+    }
+    assert!(checkpoint.exists());
+    let mut again = heavy.to_vec();
+    again.push("--resume");
+    ok(search(&part, &again));
+    for f in ["ranking.csv", "best_workspace.csv"] {
+        assert_eq!(read(full.join(f)), read(part.join(f)), "{f}");
+    }
 }
 
 #[test]
