@@ -197,18 +197,24 @@ def test_ctrl_c_interrupts_the_search(robot: Robot) -> None:
 
 def test_threads_run_searches_concurrently(robot: Robot) -> None:
     results: list[SearchResult] = []
-    threads = [
-        threading.Thread(
-            target=lambda: results.append(robot.search(top=3, divisions="1,1,0", single_candidates=REDUCED, threads=1))
-        )
-        for _ in range(2)
-    ]
+    spans: list[tuple[float, float]] = []
+
+    def one() -> None:
+        t0 = time.monotonic()
+        results.append(robot.search(top=3, divisions=3, single_candidates=REDUCED, threads=1))
+        spans.append((t0, time.monotonic()))
+
+    threads = [threading.Thread(target=one) for _ in range(2)]
     for t in threads:
         t.start()
     for t in threads:
         t.join()
     assert len(results) == 2
     np.testing.assert_array_equal(results[0].id, results[1].id)
+    # The two searches ran at the same time, not one after the other under the GIL: they
+    # overlap for most of the shorter one.
+    overlap = min(b for _, b in spans) - max(a for a, _ in spans)
+    assert overlap > 0.5 * min(b - a for a, b in spans), spans
     assert cablespace.Robot.preset().count() == 1_451_520
 
 
