@@ -105,6 +105,9 @@ pub fn parse_divisions(s: &str) -> Result<[u32; 3], String> {
     let parts: Vec<&str> = s.split(',').map(str::trim).collect();
     let parse = |p: &str| -> Result<u32, String> {
         p.parse::<u32>().map_err(|_| {
+            if !p.is_empty() && p.bytes().all(|b| b.is_ascii_digit()) {
+                return format!("`{p}` is too large: a grid has at most {MAX_GRID_POINTS} points");
+            }
             format!("`{p}` is not a non-negative integer (divisions: N or NX,NY,NZ, e.g. 10 or 20,20,10)")
         })
     };
