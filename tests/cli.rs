@@ -110,7 +110,10 @@ fn bad_arguments_exit_2_with_a_clear_message() {
     assert_input_error(&["workspace", "0", "--tol", "-1"], "--tol");
     assert_input_error(&["workspace", "0", "--tol", "nan"], "--tol");
     assert_input_error(&["workspace", "0", "--tol", "1"], "must be at most 0.001");
-    assert_input_error(&["workspace", "0", "--divisions", "4294967296"], "is too large");
+    assert_input_error(
+        &["workspace", "0", "--divisions", "4294967296"],
+        "is too large",
+    );
     assert_input_error(&["workspace", "0", "--format", "xml"], "--format");
     assert_input_error(
         &["workspace", "0", "--algorithm", "simplex9"],

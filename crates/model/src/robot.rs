@@ -420,14 +420,15 @@ impl Robot {
                 format!("μ must be ≥ 0, got {}", wrist.moment_tolerance),
             ));
         }
-        // A singular A: the wheels cannot turn the sphere about some axis.
-        let a = wrist.a();
-        let scale = wrist.sphere_radius.powi(3);
-        if a.determinant().abs() <= 1e-9 * scale {
+        // A singular A: the wheels cannot turn the sphere about some axis. Its rows scale
+        // with the sphere's radius, so A / r is tested (a radius out of range is refused
+        // with its own key below, not as a singular A through an underflow).
+        let a = wrist.a() / wrist.sphere_radius;
+        if !(a.determinant().abs() > 1e-9) {
             return Err(e(
                 "wrist.alpha_deg",
                 format!(
-                    "the wrist matrix A is singular (det A = {:.3e}) for alpha_deg = {}, beta_deg = {}, gamma_deg = {:?}: the omni-wheels cannot drive every rotation",
+                    "the wrist matrix A is singular (det A / r³ = {:.3e}) for alpha_deg = {}, beta_deg = {}, gamma_deg = {:?}: the omni-wheels cannot drive every rotation",
                     a.determinant(),
                     w.alpha_deg,
                     w.beta_deg,

@@ -208,6 +208,13 @@ fn singular_wrist_matrix() {
     // Three equal gammas: rank 1.
     let e = err_of(default_text(), &["wrist.gamma_deg=[90.0, 90.0, 90.0]"]);
     assert!(e.message.contains("singular"), "{e}");
+    // A radius far out of range is refused as such, not as a singular A (A's rows scale
+    // with the radius, and its determinant underflowed).
+    for r in ["1e-300", "1e300"] {
+        let e = err_of(default_text(), &[&format!("wrist.sphere_radius={r}")]);
+        assert_eq!(e.key, "wrist.sphere_radius", "{e}");
+        assert!(e.message.contains("supported range"), "{e}");
+    }
 }
 
 #[test]
