@@ -424,7 +424,8 @@ impl Robot {
         // with the sphere's radius, so A / r is tested (a radius out of range is refused
         // with its own key below, not as a singular A through an underflow).
         let a = wrist.a() / wrist.sphere_radius;
-        if !(a.determinant().abs() > 1e-9) {
+        let det = a.determinant();
+        if det.is_nan() || det.abs() <= 1e-9 {
             return Err(e(
                 "wrist.alpha_deg",
                 format!(
