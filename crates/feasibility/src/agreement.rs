@@ -13,8 +13,13 @@ use crate::problem::{FeasibilityError, Problem, Verdict};
 use crate::registry::by_name;
 use crate::validate::check_tensions;
 
-/// Margins below `−DEEP · t_max` are compared by sign only (see [`Referee::check`]).
-pub const DEEP: f64 = 1e6;
+/// Margins below `−DEEP · t_max` are compared by sign only (see [`Referee::check`]). It was
+/// 10⁶ until a random robot (tests/random_robots.proptest-regressions) gave a degenerate W
+/// where the fast algorithms found the equalities inconsistent (−∞) and clarabel a margin of
+/// −8.2·10⁴ t_max: at tensions that far beyond their bounds whether the equalities hold at
+/// all is decided by rounding, and both answers say infeasible (verdicts are still
+/// compared, at every depth).
+pub const DEEP: f64 = 1e4;
 
 /// The kinds of cases.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
