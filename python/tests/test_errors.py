@@ -80,10 +80,13 @@ def test_with_set_bad_toml_and_types(robot: cablespace.Robot) -> None:
         robot.with_set("", 1)
 
 
-@pytest.mark.parametrize("bad", [-1, 1_451_520, 10**30])
+@pytest.mark.parametrize("bad", [-1, 1_451_520, 2**63, 10**30])
 def test_arrangement_id_out_of_range(robot: cablespace.Robot, bad: int) -> None:
-    with pytest.raises((ValueError, OverflowError)):
+    # Beyond 64 bits too: a ValueError naming the id and the range, not a bare OverflowError.
+    with pytest.raises(ValueError, match="out of range"):
         robot.arrangement(bad)
+    with pytest.raises(ValueError, match="out of range"):
+        robot.workspace(bad, divisions=1)
 
 
 def test_workspace_bad_arguments(robot: cablespace.Robot) -> None:
@@ -98,6 +101,8 @@ def test_workspace_bad_arguments(robot: cablespace.Robot) -> None:
         robot.workspace(0, divisions=100_000)
     with pytest.raises(ValueError, match="tol"):
         robot.workspace(0, tol=-1.0)
+    with pytest.raises(ValueError, match="got NaN among them"):
+        robot.problem(1207608, [0.0, float("nan"), 1.0])
     with pytest.raises(ValueError, match="must be at most 0.001"):
         robot.workspace(0, tol=1.0)
     with pytest.raises(ValueError, match="out of range"):

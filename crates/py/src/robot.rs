@@ -35,9 +35,14 @@ fn v3(v: &Vector3<f64>) -> [f64; 3] {
 /// A Python point (3 numbers) as a vector.
 pub fn point(p: &Bound<'_, PyAny>) -> Result<Vector3<f64>> {
     let (shape, d) = arrays::float_array(p, "point", 1)?;
-    if shape != [3] || !d.iter().all(|v| v.is_finite()) {
+    if shape != [3] {
         return Err(Error::value(format!(
             "point: expected 3 finite coordinates (x, y, z), got shape {shape:?}"
+        )));
+    }
+    if let Some(v) = d.iter().find(|v| !v.is_finite()) {
+        return Err(Error::value(format!(
+            "point: expected 3 finite coordinates (x, y, z), got {v} among them"
         )));
     }
     Ok(Vector3::new(d[0], d[1], d[2]))
@@ -51,9 +56,10 @@ impl PyRobot {
     }
 
     /// Checks an arrangement id and decodes it.
-    pub fn decode(&self, id: i64) -> Result<cablespace_model::Arrangement> {
+    pub fn decode(&self, id: i128) -> Result<cablespace_model::Arrangement> {
         let n = self.robot.arrangements().count();
-        if id < 0 || id as u64 >= n {
+        // (An i128, so that an id beyond 64 bits is this error, not a bare OverflowError.)
+        if id < 0 || id >= i128::from(n) {
             return Err(Error::value(format!(
                 "arrangement id {id} out of range: this robot has {n} arrangements (0 ≤ id ≤ {})",
                 n.saturating_sub(1)
@@ -249,7 +255,7 @@ impl PyRobot {
     }
 
     /// Decodes arrangement ``id``: the anchor and the exit of every cable.
-    fn arrangement(&self, id: i64) -> Result<PyArrangement> {
+    fn arrangement(&self, id: i128) -> Result<PyArrangement> {
         let arr = self.decode(id)?;
         Ok(PyArrangement::new(&self.robot, &arr))
     }
@@ -262,7 +268,7 @@ impl PyRobot {
     fn workspace(
         &self,
         py: Python<'_>,
-        id: i64,
+        id: i128,
         mode: Option<&str>,
         divisions: Option<&Bound<'_, PyAny>>,
         algorithm: Option<&str>,
@@ -313,7 +319,7 @@ impl PyRobot {
     fn wrench_matrix<'py>(
         &self,
         py: Python<'py>,
-        id: i64,
+        id: i128,
         point: &Bound<'_, PyAny>,
     ) -> Result<Bound<'py, PyArray2<f64>>> {
         let arr = self.decode(id)?;
@@ -337,7 +343,7 @@ impl PyRobot {
     fn problem<'py>(
         &self,
         py: Python<'py>,
-        id: i64,
+        id: i128,
         point: &Bound<'_, PyAny>,
         mode: Option<&str>,
     ) -> Result<Bound<'py, PyDict>> {
@@ -463,7 +469,7 @@ impl PyRobot {
     fn trajectory(
         &self,
         py: Python<'_>,
-        id: i64,
+        id: i128,
         builtin: Option<&str>,
         file: Option<std::path::PathBuf>,
         rate: f64,

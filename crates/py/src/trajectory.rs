@@ -113,7 +113,7 @@ impl PyTrajectory {
 pub fn trajectory(
     py: Python<'_>,
     robot: &PyRobot,
-    id: i64,
+    id: i128,
     builtin: Option<&str>,
     file: Option<std::path::PathBuf>,
     rate: f64,
