@@ -333,12 +333,19 @@ fn a_full_stdout_is_an_error_and_a_device_out_stays_a_device() {
             .unwrap()
             .success()
     );
-    let reader = {
+    // The reader reports through a channel: if the FIFO were replaced instead of written
+    // through, its open() would never return, and the test fails on the timeout instead of
+    // hanging.
+    let (tx, rx) = std::sync::mpsc::channel();
+    {
         let fifo = fifo.clone();
-        std::thread::spawn(move || std::fs::read_to_string(fifo).unwrap())
-    };
+        std::thread::spawn(move || tx.send(std::fs::read_to_string(fifo).unwrap()));
+    }
     to(&fifo);
-    assert!(reader.join().unwrap().starts_with("x,y,z,"));
+    let got = rx
+        .recv_timeout(std::time::Duration::from_secs(60))
+        .expect("the FIFO was written through");
+    assert!(got.starts_with("x,y,z,"));
     use std::os::unix::fs::FileTypeExt;
     assert!(
         std::fs::symlink_metadata(&fifo)

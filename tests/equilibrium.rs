@@ -171,6 +171,9 @@ fn search_ranks_with_mean_tilt_identically_for_any_thread_count() {
 
 #[test]
 fn bad_equilibrium_input_is_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let never = tmp.path().join("never-written");
+    let never_out = never.to_str().unwrap();
     for (args, needle) in [
         (
             vec![
@@ -215,7 +218,7 @@ fn bad_equilibrium_input_is_refused() {
                 "--set",
                 "workspace.tilt_max_deg=90",
                 "--out",
-                "/tmp/never-written-eq",
+                never_out,
             ],
             "`workspace.tilt_max_deg` = 90 is above 20°",
         ),
@@ -249,7 +252,7 @@ fn bad_equilibrium_input_is_refused() {
                 "--set",
                 "cables.singles=1",
                 "--out",
-                "/tmp/never-written-eq",
+                never_out,
             ],
             "effective cables",
         ),
@@ -258,6 +261,8 @@ fn bad_equilibrium_input_is_refused() {
         assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
         assert!(stderr(&o).contains(needle), "{args:?}: {}", stderr(&o));
         assert!(!stderr(&o).contains("panicked"));
+        // Refused before the results directory is made.
+        assert!(!never.exists(), "{args:?}: the results directory was made");
     }
 }
 

@@ -362,10 +362,24 @@ fn a_killed_search_resumes_from_its_periodic_checkpoint() {
     }
     let _ = child.kill();
     child.wait().unwrap();
-    if part.join("ranking.csv").exists() {
-        panic!("the search ended before it could be killed: make it longer");
+    assert!(
+        !part.join("ranking.csv").exists() && checkpoint.exists(),
+        "the search ended before it could be killed: make it longer"
+    );
+    // A periodic checkpoint, with chunks still to do (the final one, written just before the
+    // results, has them all).
+    {
+        use cablespace::search::files::read_checkpoint;
+        let bytes = std::fs::read(&checkpoint).unwrap();
+        let hash = String::from_utf8(bytes[8..72].to_vec()).unwrap();
+        let total = u64::from_le_bytes(bytes[72..80].try_into().unwrap());
+        let chunk = u64::from_le_bytes(bytes[88..96].try_into().unwrap());
+        let state = read_checkpoint(&checkpoint, &hash, total, chunk).unwrap();
+        assert!(
+            state.done.iter().any(|&d| !d),
+            "the final checkpoint, not a periodic one: make the search longer"
+        );
     }
-    assert!(checkpoint.exists());
     let mut again = heavy.to_vec();
     again.push("--resume");
     ok(search(&part, &again));
@@ -537,4 +551,32 @@ fn golden_reduced_search() {
     assert_eq!((s.counts.ranked, s.counts.evaluated), (120_960, 120_960));
     assert_eq!(s.grid.points, 125);
     assert_eq!(s.histogram.counts.iter().sum::<u64>(), 120_960);
+}
+
+/// A robot without single cables (its rows' singles field is empty) merges like any other.
+#[test]
+fn shards_of_a_robot_without_singles_merge_to_the_one_run() {
+    let tmp = tempfile::tempdir().unwrap();
+    let base = ["--mode", "platform", "--set", "cables.singles=0"];
+    let one = tmp.path().join("one");
+    ok(search(&one, &base));
+    let mut args = vec![
+        "merge".to_string(),
+        tmp.path().join("m").display().to_string(),
+    ];
+    for i in 0..2 {
+        let d = tmp.path().join(format!("s{i}"));
+        let shard = format!("{i}/2");
+        let mut a = base.to_vec();
+        a.extend(["--shard", &shard]);
+        ok(search(&d, &a));
+        args.push(d.display().to_string());
+    }
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    ok(cablespace(&args));
+    let ranking = read(one.join("ranking.csv"));
+    assert!(ranking.lines().skip(1).all(|l| l.split(',').nth(2) == Some("")));
+    for f in ["ranking.csv", "best_workspace.csv"] {
+        assert_eq!(read(one.join(f)), read(tmp.path().join("m").join(f)), "{f}");
+    }
 }

@@ -146,8 +146,9 @@ fn feasibility(
     let (mode, grid, tol) = (s.mode, s.grid, s.tol);
     if mode == Mode::Equilibrium {
         return Err(Failure::input(
-            "--mode: bench feasibility times the fixed-orientation algorithms (platform, \
-             hybrid); for the equilibrium mode's solvers run `cablespace bench equilibrium`",
+            "--mode (or the config's workspace.mode): bench feasibility times the \
+             fixed-orientation algorithms (platform, hybrid); for the equilibrium mode's \
+             solvers run `cablespace bench equilibrium`",
         ));
     }
     let eval = Evaluator::new(&robot, mode, &grid, tol);

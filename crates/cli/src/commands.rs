@@ -488,6 +488,12 @@ pub fn search(a: &SearchArgs) -> CmdResult {
     if let Some(path) = &a.mcap {
         crate::mcap_out::check_writable(path)?;
     }
+    // A robot the equilibrium mode refuses is refused before the results directory is made.
+    if mode == Mode::Equilibrium {
+        let arr = robot.arrangement(0).map_err(Failure::input)?;
+        cablespace_equilibrium::Setup::for_search(&robot, &arr)
+            .map_err(|e| Failure::input(format!("--mode: {e}")))?;
+    }
     let eval = Evaluator::new(&robot, mode, &grid, tol);
     let symmetry = Arc::new(Symmetry::detect(&robot, mode, &grid));
     let used = (!a.no_symmetry && symmetry.order() > 1).then(|| symmetry.clone());

@@ -246,7 +246,7 @@ fn stdout_write(args: std::fmt::Arguments<'_>) {
         if e.kind() == std::io::ErrorKind::BrokenPipe {
             std::process::exit(0);
         }
-        eprintln!("error: stdout: {e}");
+        let _ = writeln!(std::io::stderr(), "error: stdout: {e}");
         std::process::exit(1);
     }
 }

@@ -124,6 +124,18 @@ pub fn check_writable(path: &Path) -> Result<(), Failure> {
             path.display()
         )));
     }
+    // An MCAP file is written with seeks (its summary and index): a FIFO cannot take it, and
+    // opening one here would wait for a reader.
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        if std::fs::metadata(path).is_ok_and(|m| m.file_type().is_fifo()) {
+            return Err(Failure::input(format!(
+                "--mcap: {} is a FIFO; an MCAP file needs a seekable file",
+                path.display()
+            )));
+        }
+    }
     cablespace_output::atomic::AtomicFile::create(path)
         .map(drop)
         .map_err(|e| Failure::input(format!("--mcap: {e}")))

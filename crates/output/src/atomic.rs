@@ -85,11 +85,13 @@ impl AtomicFile {
     /// is not writable. The target itself is neither read nor touched (a device or FIFO is
     /// opened for writing: see the [module docs](self)).
     pub fn create(path: impl AsRef<Path>) -> Result<Self, OutputError> {
-        let target = resolve(path.as_ref());
-        if let Ok(m) = fs::metadata(&target)
+        // What the path names, links followed by the kernel: a device or FIFO (also through
+        // /dev/stdout's /proc links) is written through as it is named.
+        if let Ok(m) = fs::metadata(path.as_ref())
             && !m.is_file()
             && !m.is_dir()
         {
+            let target = path.as_ref().to_path_buf();
             let file = OpenOptions::new()
                 .write(true)
                 .open(&target)
@@ -102,6 +104,14 @@ impl AtomicFile {
                 direct: true,
             });
         }
+        let target = resolve(path.as_ref());
+        if fs::symlink_metadata(&target).is_ok_and(|m| m.file_type().is_symlink()) {
+            return Err(OutputError::io(
+                "create",
+                path.as_ref(),
+                io::Error::other("too many levels of symbolic links"),
+            ));
+        }
         let Some(name) = target.file_name() else {
             return Err(OutputError::io(
                 "create",
@@ -109,6 +119,13 @@ impl AtomicFile {
                 io::Error::new(io::ErrorKind::InvalidInput, "the path has no file name"),
             ));
         };
+        if target.is_dir() {
+            return Err(OutputError::io(
+                "create",
+                &target,
+                io::Error::other("it is a directory"),
+            ));
+        }
         let dir = match target.parent() {
             Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
             _ => PathBuf::from("."),
@@ -270,12 +287,18 @@ mod tests {
         let fifo = dir.path().join("fifo");
         let made = std::process::Command::new("mkfifo").arg(&fifo).status();
         if made.is_ok_and(|s| s.success()) {
-            let reader = {
+            // Through a channel: a FIFO replaced instead of written through would leave the
+            // reader's open() blocked for ever; the timeout fails the test instead.
+            let (tx, rx) = std::sync::mpsc::channel();
+            {
                 let fifo = fifo.clone();
-                std::thread::spawn(move || fs::read(fifo).unwrap())
-            };
+                std::thread::spawn(move || tx.send(fs::read(fifo).unwrap()));
+            }
             write_atomic(&fifo, b"through\n").unwrap();
-            assert_eq!(reader.join().unwrap(), b"through\n");
+            let got = rx
+                .recv_timeout(std::time::Duration::from_secs(60))
+                .expect("the FIFO was written through");
+            assert_eq!(got, b"through\n");
             use std::os::unix::fs::FileTypeExt;
             assert!(fs::symlink_metadata(&fifo).unwrap().file_type().is_fifo());
         } else {

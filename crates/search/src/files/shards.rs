@@ -151,34 +151,6 @@ pub fn merge(out: &Path, dirs: &[PathBuf]) -> Result<Summary, FilesError> {
                 )));
             }
             prev = Some((n, id));
-            // The names are the id's own (an edited row, or a row of another robot, is not).
-            let names = robot.arrangement(id).ok().is_some_and(|arr| {
-                let singles = arr.anchors[2 * robot.loops.len()..]
-                    .iter()
-                    .map(|&k| robot.anchors[k].name.as_str());
-                let exits = arr.exits.iter().map(|&e| robot.exits[e].name.as_str());
-                f[2].split(' ').eq(singles) && f[3].split(' ').eq(exits)
-            });
-            if !names {
-                return Err(corrupt(format!(
-                    "line {line}: the singles `{}` and exits `{}` are not those of arrangement {id}",
-                    f[2], f[3]
-                )));
-            }
-            if fields == 7 {
-                // The mean tilt: empty exactly when no point is feasible, else in [0, θ_max].
-                let theta = robot.workspace.tilt_max_deg;
-                let fits = match f[6] {
-                    "" => n == 0,
-                    t => n > 0 && t.parse::<f64>().is_ok_and(|t| (0.0..=theta).contains(&t)),
-                };
-                if !fits {
-                    return Err(corrupt(format!(
-                        "line {line}: mean tilt `{}` does not fit N_S = {n} and θ_max = {theta}°",
-                        f[6]
-                    )));
-                }
-            }
             match seen.get_mut(id as usize) {
                 None => {
                     return Err(corrupt(format!(
@@ -191,6 +163,39 @@ pub fn merge(out: &Path, dirs: &[PathBuf]) -> Result<Summary, FilesError> {
                     )));
                 }
                 Some(s) => *s = true,
+            }
+            // The names are the id's own (an edited row, or a row of another robot, is not).
+            let names = robot.arrangement(id).ok().is_some_and(|arr| {
+                let singles = arr.anchors[2 * robot.loops.len()..]
+                    .iter()
+                    .map(|&k| robot.anchors[k].name.as_str());
+                let exits = arr.exits.iter().map(|&e| robot.exits[e].name.as_str());
+                f[2].split(' ').filter(|n| !n.is_empty()).eq(singles) && f[3].split(' ').eq(exits)
+            });
+            if !names {
+                return Err(corrupt(format!(
+                    "line {line}: the singles `{}` and exits `{}` are not those of arrangement {id}",
+                    f[2], f[3]
+                )));
+            }
+            if fields == 7 {
+                // The mean tilt: empty exactly when no point is feasible, else in [0, θ_max].
+                let theta = robot.workspace.tilt_max_deg;
+                let fits = match f[6] {
+                    "" => n == 0,
+                    // (rounded to 10⁻⁶°, so within 5·10⁻⁷ of θ_max)
+                    t => {
+                        n > 0
+                            && t.parse::<f64>()
+                                .is_ok_and(|t| (0.0..=theta + 5e-7).contains(&t))
+                    }
+                };
+                if !fits {
+                    return Err(corrupt(format!(
+                        "line {line}: mean tilt `{}` does not fit N_S = {n} and θ_max = {theta}°",
+                        f[6]
+                    )));
+                }
             }
             if k == 0 {
                 let b = summary.best.as_ref();
