@@ -575,7 +575,12 @@ fn shards_of_a_robot_without_singles_merge_to_the_one_run() {
     let args: Vec<&str> = args.iter().map(String::as_str).collect();
     ok(cablespace(&args));
     let ranking = read(one.join("ranking.csv"));
-    assert!(ranking.lines().skip(1).all(|l| l.split(',').nth(2) == Some("")));
+    assert!(
+        ranking
+            .lines()
+            .skip(1)
+            .all(|l| l.split(',').nth(2) == Some(""))
+    );
     for f in ["ranking.csv", "best_workspace.csv"] {
         assert_eq!(read(one.join(f)), read(tmp.path().join("m").join(f)), "{f}");
     }
