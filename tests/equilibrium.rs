@@ -779,15 +779,10 @@ fn interrupted_equilibrium_shards_resume_and_merge_to_the_one_run_files() {
             // A checkpoint with values no search gives (its checksum made good again) is
             // refused: an N_S above the grid's points, a negative tilt sum.
             for edit in [0, 1] {
-                use cablespace::search::files::{read_checkpoint, write_checkpoint};
+                use cablespace::search::files::write_checkpoint;
                 let copy = tmp.path().join(format!("edited{edit}"));
                 std::fs::create_dir(&copy).unwrap();
-                let ck = d.join("checkpoint.bin");
-                let bytes = std::fs::read(&ck).unwrap();
-                let hash = String::from_utf8(bytes[8..72].to_vec()).unwrap();
-                let total = u64::from_le_bytes(bytes[72..80].try_into().unwrap());
-                let chunk = u64::from_le_bytes(bytes[88..96].try_into().unwrap());
-                let mut state = read_checkpoint(&ck, &hash, total, chunk).unwrap();
+                let (mut state, hash) = crate::read_checkpoint_file(&d.join("checkpoint.bin"));
                 let k = (0..state.counts.len())
                     .find(|&k| state.counts[k] <= 2)
                     .expect("a result in the checkpoint");

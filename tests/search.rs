@@ -368,18 +368,11 @@ fn a_killed_search_resumes_from_its_periodic_checkpoint() {
     );
     // A periodic checkpoint, with chunks still to do (the final one, written just before the
     // results, has them all).
-    {
-        use cablespace::search::files::read_checkpoint;
-        let bytes = std::fs::read(&checkpoint).unwrap();
-        let hash = String::from_utf8(bytes[8..72].to_vec()).unwrap();
-        let total = u64::from_le_bytes(bytes[72..80].try_into().unwrap());
-        let chunk = u64::from_le_bytes(bytes[88..96].try_into().unwrap());
-        let state = read_checkpoint(&checkpoint, &hash, total, chunk).unwrap();
-        assert!(
-            state.done.iter().any(|&d| !d),
-            "the final checkpoint, not a periodic one: make the search longer"
-        );
-    }
+    let (state, _) = crate::read_checkpoint_file(&checkpoint);
+    assert!(
+        state.done.iter().any(|&d| !d),
+        "the final checkpoint, not a periodic one: make the search longer"
+    );
     let mut again = heavy.to_vec();
     again.push("--resume");
     ok(search(&part, &again));
